@@ -1,0 +1,3 @@
+//! BicycleLPV: the riderless bicycle's lateral dynamics as an FMI 2.0 co-simulation unit.
+
+pub mod plant;

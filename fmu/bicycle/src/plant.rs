@@ -1,0 +1,140 @@
+//! The paper's LPV bicycle model, eq. (2)–(4): `x' = A(v) x + B T_delta + E T_phi`.
+//!
+//! This is the single definition of the plant matrices: the BicycleLPV FMU and
+//! the LMI synthesis (`synth`) both read them from here.
+
+use nalgebra::{Matrix2, Matrix4, Vector4};
+
+/// Number of states: `x = [phi, delta, phi_dot, delta_dot]`.
+pub const STATES: usize = 4;
+
+/// Entries of rows 3–4 of `A(v)` in eq. (4), as printed in the paper.
+///
+/// `A[2..4, 0..2] = -M⁻¹ (K0 + v² K2)`, `A[2..4, 2..4] = -M⁻¹ v C1`.
+mod paper {
+    /// `-M⁻¹ K0`: the speed-independent stiffness block.
+    pub const STIFFNESS_0: [[f64; 2]; 2] = [[13.67, 0.225], [4.857, 10.81]];
+    /// `-M⁻¹ K2`: the block multiplied by `v²` (only the steer column is non-zero).
+    pub const STIFFNESS_2: [[f64; 2]; 2] = [[0.0, -1.319], [0.0, -1.125]];
+    /// `-M⁻¹ C1`: the block multiplied by `v`.
+    pub const DAMPING_1: [[f64; 2]; 2] = [[-0.164, -0.552], [3.621, -2.388]];
+    /// Rows 3–4 of `B`: the second column of `M⁻¹` (steer torque input).
+    pub const STEER_INPUT: [f64; 2] = [-0.339, 7.457];
+}
+
+/// `(M⁻¹)₁₁`, the one entry of `M⁻¹` the paper does not print.
+///
+/// `M⁻¹` is symmetric and so is `K0` in the Whipple model, so
+/// `N⁻¹ G` must be symmetric where `N = M⁻¹ = [[a, b], [b, d]]` and
+/// `G = -M⁻¹ K0 = STIFFNESS_0`. The off-diagonal equality is linear in `a`:
+/// `d G₁₂ − b G₂₂ = a G₂₁ − b G₁₁`.
+pub fn inverse_mass_11() -> f64 {
+    let g = paper::STIFFNESS_0;
+    let [b, d] = paper::STEER_INPUT;
+    (d * g[0][1] - b * g[1][1] + b * g[0][0]) / g[1][0]
+}
+
+/// The state matrix `A(v)` of eq. (4) at forward speed `v` (m/s).
+pub fn a_matrix(v: f64) -> Matrix4<f64> {
+    let k0 = paper::STIFFNESS_0;
+    let k2 = paper::STIFFNESS_2;
+    let c1 = paper::DAMPING_1;
+    let v2 = v * v;
+    let row = |i: usize| {
+        [
+            k0[i][0] + v2 * k2[i][0],
+            k0[i][1] + v2 * k2[i][1],
+            v * c1[i][0],
+            v * c1[i][1],
+        ]
+    };
+    let (r3, r4) = (row(0), row(1));
+    #[rustfmt::skip]
+    let a = Matrix4::new(
+        0.0,   0.0,   1.0,   0.0,
+        0.0,   0.0,   0.0,   1.0,
+        r3[0], r3[1], r3[2], r3[3],
+        r4[0], r4[1], r4[2], r4[3],
+    );
+    a
+}
+
+/// The steer-torque input matrix `B` of eq. (4): `T_delta` in N·m.
+pub fn b_matrix() -> Vector4<f64> {
+    let [b3, b4] = paper::STEER_INPUT;
+    Vector4::new(0.0, 0.0, b3, b4)
+}
+
+/// The roll-torque disturbance input `E = [0, 0, (M⁻¹)₁₁, (M⁻¹)₂₁]ᵀ`: `T_phi` in N·m.
+pub fn e_matrix() -> Vector4<f64> {
+    Vector4::new(0.0, 0.0, inverse_mass_11(), paper::STEER_INPUT[0])
+}
+
+/// The mass matrix `M` implied by the paper's `B` and the symmetry of `K0`.
+pub fn mass_matrix() -> Option<Matrix2<f64>> {
+    let [b, d] = paper::STEER_INPUT;
+    Matrix2::new(inverse_mass_11(), b, b, d).try_inverse()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_mass_entry_matches_design_note() {
+        // DESIGN.md derives 0.1458 by hand; four digits is what it prints.
+        assert!(
+            (inverse_mass_11() - 0.1458).abs() < 5e-5,
+            "{}",
+            inverse_mass_11()
+        );
+    }
+
+    #[test]
+    fn implied_mass_matrix_is_symmetric_positive_definite_and_k0_symmetric() {
+        let m = mass_matrix().expect("M⁻¹ is invertible");
+        assert!((m[(0, 1)] - m[(1, 0)]).abs() < 1e-12);
+        assert!(m[(0, 0)] > 0.0 && m.determinant() > 0.0, "{m}");
+        let g = Matrix2::new(13.67, 0.225, 4.857, 10.81);
+        let k0 = -m * g;
+        // Symmetric to rounding: the paper's numbers have 3–4 digits.
+        assert!((k0[(0, 1)] - k0[(1, 0)]).abs() < 1e-9, "{k0}");
+    }
+
+    #[test]
+    fn a_matrix_reproduces_eq_4_entries() {
+        let a = a_matrix(2.0);
+        assert_eq!(a[(2, 1)], 0.225 - 1.319 * 4.0);
+        assert_eq!(a[(3, 3)], -2.388 * 2.0);
+        assert_eq!(a[(3, 0)], 4.857);
+        assert_eq!(a[(0, 2)], 1.0);
+    }
+
+    #[test]
+    fn open_loop_poles_at_standstill_match_the_paper() {
+        // Paper: ±3.23 and ±3.74 at v = 0 (DESIGN.md recomputes ±3.24, ±3.74).
+        let eig = a_matrix(0.0).complex_eigenvalues();
+        let mut re: Vec<f64> = eig.iter().map(|c| c.re).collect();
+        re.sort_by(f64::total_cmp);
+        for (got, want) in re.iter().zip([-3.74, -3.24, 3.24, 3.74]) {
+            assert!((got - want).abs() < 0.01, "poles {re:?}");
+        }
+        assert!(eig.iter().all(|c| c.im.abs() < 1e-9));
+    }
+
+    fn max_real_part(v: f64) -> f64 {
+        a_matrix(v)
+            .complex_eigenvalues()
+            .iter()
+            .map(|c| c.re)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    #[test]
+    fn self_stable_speed_window_lies_between_weave_and_capsize_speeds() {
+        // DESIGN.md: weave stabilises near 3.3 m/s, capsize crosses near 4.0 m/s.
+        assert!(max_real_part(3.0) > 0.0);
+        assert!(max_real_part(3.6) < 0.0);
+        assert!(max_real_part(4.3) > 0.0);
+    }
+}
