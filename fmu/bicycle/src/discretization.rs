@@ -1,0 +1,63 @@
+//! Exact zero-order-hold discretization of `x' = A x + G u` over a step `h`.
+
+use nalgebra::{Matrix4, Matrix4x2, SMatrix, Vector2, Vector4};
+
+/// `x(t+h) = Phi x(t) + Gamma u` for inputs `u` held constant over the step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Discretization {
+    /// `Phi = exp(A h)`.
+    pub phi: Matrix4<f64>,
+    /// `Gamma = ∫₀ʰ exp(A s) ds · G`.
+    pub gamma: Matrix4x2<f64>,
+}
+
+impl Discretization {
+    /// Both blocks at once from the exponential of the augmented matrix
+    /// `[[A, G], [0, 0]] h`, whose top rows are `[Phi, Gamma]`.
+    pub fn new(a: &Matrix4<f64>, g: &Matrix4x2<f64>, h: f64) -> Discretization {
+        let mut m = SMatrix::<f64, 6, 6>::zeros();
+        m.fixed_view_mut::<4, 4>(0, 0).copy_from(&(a * h));
+        m.fixed_view_mut::<4, 2>(0, 4).copy_from(&(g * h));
+        let e = m.exp();
+        Discretization {
+            phi: e.fixed_view::<4, 4>(0, 0).into_owned(),
+            gamma: e.fixed_view::<4, 2>(0, 4).into_owned(),
+        }
+    }
+
+    /// The state one step later.
+    #[inline]
+    pub fn step(&self, x: &Vector4<f64>, u: &Vector2<f64>) -> Vector4<f64> {
+        self.phi * x + self.gamma * u
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scalar_case_matches_closed_form() {
+        // x' = -2 x + u: Phi = e^{-2h}, Gamma = (1 - e^{-2h}) / 2.
+        let mut a = Matrix4::zeros();
+        a[(0, 0)] = -2.0;
+        let mut g = Matrix4x2::zeros();
+        g[(0, 0)] = 1.0;
+        let d = Discretization::new(&a, &g, 0.3);
+        let e = (-0.6f64).exp();
+        assert!((d.phi[(0, 0)] - e).abs() < 1e-15);
+        assert!((d.gamma[(0, 0)] - (1.0 - e) / 2.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn two_half_steps_equal_one_full_step() {
+        // The semigroup property holds for the exact solution, not for Euler.
+        let a = crate::plant::a_matrix(2.0);
+        let g = Matrix4x2::from_columns(&[crate::plant::b_matrix(), crate::plant::e_matrix()]);
+        let (x, u) = (Vector4::new(0.1, -0.05, 0.2, 0.0), Vector2::new(0.3, -1.0));
+        let full = Discretization::new(&a, &g, 0.02).step(&x, &u);
+        let half = Discretization::new(&a, &g, 0.01);
+        let twice = half.step(&half.step(&x, &u), &u);
+        assert!((full - twice).amax() < 1e-14, "{}", (full - twice).amax());
+    }
+}

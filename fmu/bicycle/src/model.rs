@@ -1,0 +1,252 @@
+//! BicycleLPV as an FMI model: its variables and its exact step.
+
+use crate::discretization::Discretization;
+use crate::plant;
+use fmi2::{Logger, Model, ModelError, Values};
+use model_description::{
+    BaseUnit, Causality as C, CoSimulation, DefaultExperiment, DisplayUnit, Initial,
+    ModelDescription, ScalarVariable, Unit, Variability as V,
+};
+use nalgebra::{Matrix4x2, Vector2, Vector4};
+
+/// Value references of the Real variables (the variable table below is the
+/// single declaration; these name its rows).
+pub mod vr {
+    /// Input: steer torque `T_delta` (N.m).
+    pub const T_DELTA: usize = 0;
+    /// Input: roll disturbance torque `T_phi` (N.m).
+    pub const T_PHI: usize = 1;
+    /// Input: forward speed `v` (m/s).
+    pub const V: usize = 2;
+    /// Output/state: roll angle `phi` (rad).
+    pub const PHI: usize = 3;
+    /// Output/state: steer angle `delta` (rad).
+    pub const DELTA: usize = 4;
+    /// Output/state: roll rate `phi_dot` (rad/s).
+    pub const PHI_DOT: usize = 5;
+    /// Output/state: steer rate `delta_dot` (rad/s).
+    pub const DELTA_DOT: usize = 6;
+}
+
+/// The variables, in `ModelVariables` order.
+fn variables() -> Vec<ScalarVariable> {
+    let input = |name: &str, vr: usize, unit: &str, start: f64, what: &str| {
+        ScalarVariable::real(name, vr as u32)
+            .causality(C::Input)
+            .variability(V::Continuous)
+            .start_real(start)
+            .unit(unit, None)
+            .description(what)
+    };
+    // States are outputs with initial=exact so that importers set the initial
+    // state through them; no output depends directly on an input.
+    let state = |name: &str, vr: usize, unit: &str, display: &str, what: &str| {
+        ScalarVariable::real(name, vr as u32)
+            .causality(C::Output)
+            .variability(V::Continuous)
+            .initial(Initial::Exact)
+            .start_real(0.0)
+            .unit(unit, Some(display))
+            .depends_on(&[])
+            .description(what)
+    };
+    vec![
+        input(
+            "T_delta",
+            vr::T_DELTA,
+            "N.m",
+            0.0,
+            "Steer torque applied on the handlebar axis",
+        ),
+        input(
+            "T_phi",
+            vr::T_PHI,
+            "N.m",
+            0.0,
+            "Roll torque disturbance on the rear frame",
+        ),
+        input(
+            "v",
+            vr::V,
+            "m/s",
+            2.0,
+            "Forward speed, the scheduling parameter of A(v)",
+        ),
+        state("phi", vr::PHI, "rad", "deg", "Roll angle"),
+        state("delta", vr::DELTA, "rad", "deg", "Steer angle"),
+        state("phi_dot", vr::PHI_DOT, "rad/s", "deg/s", "Roll rate"),
+        state("delta_dot", vr::DELTA_DOT, "rad/s", "deg/s", "Steer rate"),
+    ]
+}
+
+fn units() -> Vec<Unit> {
+    let deg = 180.0 / std::f64::consts::PI;
+    let unit = |name: &str, base: BaseUnit, display: Option<(&str, f64)>| Unit {
+        name: name.to_owned(),
+        base_unit: BaseUnit {
+            factor: 1.0,
+            ..base
+        },
+        display_units: display
+            .map(|(n, factor)| DisplayUnit {
+                name: n.to_owned(),
+                factor,
+                offset: 0.0,
+            })
+            .into_iter()
+            .collect(),
+    };
+    vec![
+        unit(
+            "N.m",
+            BaseUnit {
+                kg: 1,
+                m: 2,
+                s: -2,
+                ..Default::default()
+            },
+            None,
+        ),
+        unit(
+            "m/s",
+            BaseUnit {
+                m: 1,
+                s: -1,
+                ..Default::default()
+            },
+            None,
+        ),
+        unit(
+            "rad",
+            BaseUnit {
+                rad: 1,
+                ..Default::default()
+            },
+            Some(("deg", deg)),
+        ),
+        unit(
+            "rad/s",
+            BaseUnit {
+                rad: 1,
+                s: -1,
+                ..Default::default()
+            },
+            Some(("deg/s", deg)),
+        ),
+    ]
+}
+
+/// The model description of BicycleLPV, the single source of its XML and dispatch.
+pub fn description() -> ModelDescription {
+    ModelDescription {
+        model_name: "BicycleLPV".into(),
+        description: "Riderless bicycle lateral dynamics, the speed-scheduled LPV model \
+                      x' = A(v) x + B T_delta + E T_phi of Andreo, Cerone, Dzung, Regruto, \
+                      eq. (2)-(4), stepped exactly (zero-order hold)"
+            .into(),
+        author: "riderless".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        generation_tool: concat!("riderless ", env!("CARGO_PKG_VERSION")).into(),
+        co_simulation: CoSimulation {
+            model_identifier: "BicycleLPV".into(),
+            needs_execution_tool: false,
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        },
+        unit_definitions: units(),
+        log_categories: fmi2::log_categories(),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 5.0,
+            step_size: 0.01,
+        }),
+        variables: variables(),
+    }
+}
+
+/// The discretization in use and the (speed, step) it was computed for.
+#[derive(Clone, Debug)]
+struct Cached {
+    v: f64,
+    h: f64,
+    discretization: Discretization,
+}
+
+/// BicycleLPV: the state lives in the output values; the model only caches the
+/// discretization, which is derived data and not part of the FMU state.
+#[derive(Clone, Debug, Default)]
+pub struct Bicycle {
+    cache: Option<Cached>,
+}
+
+impl Bicycle {
+    /// The discretization for speed `v` and step `h`, recomputed only when either changes.
+    fn discretization(&mut self, v: f64, h: f64) -> &Discretization {
+        let stale = !matches!(&self.cache, Some(c) if c.v == v && c.h == h);
+        if stale {
+            let g = Matrix4x2::from_columns(&[plant::b_matrix(), plant::e_matrix()]);
+            let discretization = Discretization::new(&plant::a_matrix(v), &g, h);
+            self.cache = Some(Cached {
+                v,
+                h,
+                discretization,
+            });
+        }
+        match &self.cache {
+            Some(c) => &c.discretization,
+            None => unreachable!("the cache was filled above"),
+        }
+    }
+}
+
+impl Model for Bicycle {
+    fmi2::model_info!(description());
+
+    fn new(_values: &Values) -> Self {
+        Bicycle::default()
+    }
+
+    fn exit_initialization(
+        &mut self,
+        _: &mut Values,
+        _: f64,
+        _: &Logger,
+    ) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        time: f64,
+        h: f64,
+        _: &Logger,
+    ) -> Result<(), ModelError> {
+        let r = &values.real;
+        let x = Vector4::new(r[vr::PHI], r[vr::DELTA], r[vr::PHI_DOT], r[vr::DELTA_DOT]);
+        let u = Vector2::new(r[vr::T_DELTA], r[vr::T_PHI]);
+        let v = r[vr::V];
+        let next = self.discretization(v, h).step(&x, &u);
+        if !next.iter().all(|x| x.is_finite()) {
+            return Err(ModelError::error(format!(
+                "the state left the finite numbers at t = {time} (v = {v}, h = {h}, T_delta = {}, T_phi = {}); it is left at its previous value",
+                u[0], u[1]
+            )));
+        }
+        values.real[vr::PHI..=vr::DELTA_DOT].copy_from_slice(next.as_slice());
+        Ok(())
+    }
+
+    fn save_state(&self, _out: &mut Vec<u8>) {}
+
+    fn restore_state(&mut self, bytes: &[u8], _values: &Values) -> Option<()> {
+        bytes.is_empty().then_some(())
+    }
+}

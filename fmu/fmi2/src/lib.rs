@@ -1,0 +1,27 @@
+//! The one FMI 2.0 co-simulation layer: any [`Model`] becomes an FMU through
+//! [`export_fmi2!`]. Nothing here knows about bicycles or controllers.
+//!
+//! - [`abi`]: the C types of the FMI 2.0 headers;
+//! - [`state`]: the state machine as a table of allowed states per function;
+//! - [`values`]: values by value reference and who may set what when;
+//! - [`instance`]: one instance, in safe Rust;
+//! - [`snapshot`]: FMU state as plain, versioned, checked bytes;
+//! - [`logging`]: the importer's logger, filtered by category;
+//! - [`ffi`]: the C boundary, the only `unsafe` code.
+
+pub mod abi;
+pub mod ffi;
+pub mod instance;
+pub mod logging;
+pub mod model;
+pub mod snapshot;
+pub mod state;
+pub mod uri;
+pub mod values;
+
+pub use abi::Fmi2Status;
+pub use instance::{Instance, InstantiateArgs};
+pub use logging::{log_categories, Category, Logger};
+pub use model::{Model, ModelError, ModelInfo};
+pub use state::{Function, State};
+pub use values::Values;

@@ -1,0 +1,231 @@
+//! Logging through the importer's callback, filtered by the declared categories.
+
+use crate::abi::{Fmi2CallbackFunctions, Fmi2Status};
+use model_description::LogCategory;
+use std::ffi::CString;
+
+/// The log categories every FMU of this layer declares, and the only ones it uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Category {
+    /// Warnings: the call went through, but something is not quite right.
+    Warning = 0,
+    /// Errors: the call was refused or failed.
+    Error = 1,
+    /// Fatal errors: the instance is unusable.
+    Fatal = 2,
+    /// Notable events of a simulation (debug).
+    Events = 3,
+    /// Every FMI call with its arguments (debug).
+    Calls = 4,
+}
+
+impl Category {
+    /// Every category, in declaration order.
+    pub const ALL: [Category; 5] = [
+        Category::Warning,
+        Category::Error,
+        Category::Fatal,
+        Category::Events,
+        Category::Calls,
+    ];
+
+    /// The name declared in `LogCategories` and passed to the logger.
+    pub fn name(self) -> &'static str {
+        match self {
+            Category::Warning => "logStatusWarning",
+            Category::Error => "logStatusError",
+            Category::Fatal => "logStatusFatal",
+            Category::Events => "logEvents",
+            Category::Calls => "logCalls",
+        }
+    }
+
+    fn c_name(self) -> &'static std::ffi::CStr {
+        match self {
+            Category::Warning => c"logStatusWarning",
+            Category::Error => c"logStatusError",
+            Category::Fatal => c"logStatusFatal",
+            Category::Events => c"logEvents",
+            Category::Calls => c"logCalls",
+        }
+    }
+
+    fn description(self) -> &'static str {
+        match self {
+            Category::Warning => "Calls that succeeded with a warning",
+            Category::Error => "Calls that were refused or failed, with the reason",
+            Category::Fatal => "Failures that make the instance unusable",
+            Category::Events => "Notable events of the simulation (debug)",
+            Category::Calls => "Every FMI call with its arguments (debug)",
+        }
+    }
+
+    const fn bit(self) -> u8 {
+        1 << self as u8
+    }
+
+    /// The category for a status-bearing message.
+    pub fn for_status(status: Fmi2Status) -> Category {
+        match status {
+            Fmi2Status::Ok | Fmi2Status::Pending => Category::Events,
+            Fmi2Status::Warning | Fmi2Status::Discard => Category::Warning,
+            Fmi2Status::Error => Category::Error,
+            Fmi2Status::Fatal => Category::Fatal,
+        }
+    }
+
+    /// The category with this declared name.
+    pub fn from_name(name: &str) -> Option<Category> {
+        Category::ALL.into_iter().find(|c| c.name() == name)
+    }
+}
+
+/// The `LogCategories` element every model puts in its description.
+pub fn log_categories() -> Vec<LogCategory> {
+    Category::ALL
+        .iter()
+        .map(|c| LogCategory {
+            name: c.name().to_owned(),
+            description: c.description().to_owned(),
+        })
+        .collect()
+}
+
+/// Status categories are on unless switched off; debug ones only when asked for.
+const STATUS_CATEGORIES: u8 =
+    Category::Warning.bit() | Category::Error.bit() | Category::Fatal.bit();
+const ALL_CATEGORIES: u8 = STATUS_CATEGORIES | Category::Events.bit() | Category::Calls.bit();
+
+/// An instance's logger: the importer's callbacks, its instance name and the
+/// categories switched on.
+#[derive(Debug)]
+pub struct Logger {
+    pub(crate) callbacks: Option<Fmi2CallbackFunctions>,
+    pub(crate) instance_name: CString,
+    enabled: u8,
+}
+
+impl Logger {
+    /// A logger for `instance_name`; `debug` switches on the debug categories too.
+    pub fn new(
+        callbacks: Option<Fmi2CallbackFunctions>,
+        instance_name: CString,
+        debug: bool,
+    ) -> Logger {
+        Logger {
+            callbacks,
+            instance_name,
+            enabled: if debug {
+                ALL_CATEGORIES
+            } else {
+                STATUS_CATEGORIES
+            },
+        }
+    }
+
+    /// A logger that drops every message, for tests and benchmarks.
+    pub fn silent() -> Logger {
+        Logger::new(None, CString::default(), false)
+    }
+
+    /// The instance name the importer gave.
+    pub fn instance_name(&self) -> &str {
+        self.instance_name.to_str().unwrap_or("?")
+    }
+
+    /// Whether messages of `category` reach the importer: check before formatting.
+    #[inline]
+    pub fn enabled(&self, category: Category) -> bool {
+        self.enabled & category.bit() != 0 && self.callbacks.is_some_and(|c| c.logger.is_some())
+    }
+
+    /// Switches categories on or off (`fmi2SetDebugLogging`); all of them when `names` is empty.
+    /// An unknown name refuses the whole call and is returned.
+    pub fn set_categories<'a>(
+        &mut self,
+        on: bool,
+        names: impl IntoIterator<Item = &'a str>,
+    ) -> Result<(), String> {
+        let mut mask = 0;
+        let mut any = false;
+        for name in names {
+            any = true;
+            mask |= Category::from_name(name)
+                .ok_or_else(|| name.to_owned())?
+                .bit();
+        }
+        if !any {
+            mask = ALL_CATEGORIES;
+        }
+        if on {
+            self.enabled |= mask;
+        } else {
+            self.enabled &= !mask;
+        }
+        Ok(())
+    }
+
+    /// Logs `message` with `status` under `category`, if that category is on.
+    pub fn log(&self, status: Fmi2Status, category: Category, message: &str) {
+        if self.enabled(category) {
+            // A NUL inside the message would cut it short in C: show it instead.
+            let text = CString::new(message.replace('\0', "\\0")).unwrap_or_default();
+            self.emit(status, category.c_name(), &text);
+        }
+    }
+
+    /// Logs a warning.
+    pub fn warning(&self, message: &str) {
+        self.log(Fmi2Status::Warning, Category::Warning, message);
+    }
+
+    /// Logs an error.
+    pub fn error(&self, message: &str) {
+        self.log(Fmi2Status::Error, Category::Error, message);
+    }
+
+    /// Logs a debug event; `message` is only built when the category is on.
+    pub fn event(&self, message: impl FnOnce() -> String) {
+        if self.enabled(Category::Events) {
+            self.log(Fmi2Status::Ok, Category::Events, &message());
+        }
+    }
+
+    /// Logs a call trace; `message` is only built when the category is on.
+    pub fn call(&self, message: impl FnOnce() -> String) {
+        if self.enabled(Category::Calls) {
+            self.log(Fmi2Status::Ok, Category::Calls, &message());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn declared_names_are_unique_and_round_trip() {
+        for c in Category::ALL {
+            assert_eq!(Category::from_name(c.name()), Some(c));
+            assert_eq!(c.c_name().to_str().ok(), Some(c.name()));
+        }
+        assert_eq!(log_categories().len(), 5);
+        assert_eq!(Category::from_name("logAll"), None);
+    }
+
+    #[test]
+    fn set_categories_switches_named_and_all_and_refuses_unknown() {
+        let mut log = Logger::new(None, CString::default(), false);
+        assert_eq!(log.enabled, STATUS_CATEGORIES);
+        log.set_categories(true, ["logCalls"]).unwrap();
+        assert_eq!(log.enabled, STATUS_CATEGORIES | Category::Calls.bit());
+        assert_eq!(
+            log.set_categories(true, ["logCalls", "nope"]),
+            Err("nope".into())
+        );
+        assert_eq!(log.enabled, STATUS_CATEGORIES | Category::Calls.bit());
+        log.set_categories(false, []).unwrap();
+        assert_eq!(log.enabled, 0);
+    }
+}

@@ -1,0 +1,297 @@
+//! FMU state: a plain-data copy of an instance, and its versioned, checked byte form.
+
+use crate::state::State;
+use crate::values::{Table, Values};
+
+/// Everything needed to put an instance back where it was (no pointers).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    /// State-machine state.
+    pub state: State,
+    /// Current communication point.
+    pub time: f64,
+    /// Stop time from `fmi2SetupExperiment`, if defined.
+    pub stop_time: Option<f64>,
+    /// All variable values.
+    pub values: Values,
+    /// The model's own bytes ([`crate::Model::save_state`]).
+    pub model: Vec<u8>,
+}
+
+const MAGIC: &[u8; 8] = b"RDLSFMU\0";
+/// Bumped whenever the byte layout changes; older buffers are refused, not misread.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Why a byte buffer is not a state of this FMU.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DecodeError(pub String);
+
+impl Snapshot {
+    /// The byte form: magic, version, GUID, payload length, payload, FNV-1a checksum.
+    pub fn encode(&self, guid: &str) -> Vec<u8> {
+        let mut payload = Vec::new();
+        payload.push(self.state as u8);
+        payload.extend(self.time.to_le_bytes());
+        payload.push(u8::from(self.stop_time.is_some()));
+        payload.extend(self.stop_time.unwrap_or(0.0).to_le_bytes());
+        put_len(&mut payload, self.values.real.len());
+        self.values
+            .real
+            .iter()
+            .for_each(|x| payload.extend(x.to_le_bytes()));
+        put_len(&mut payload, self.values.integer.len());
+        self.values
+            .integer
+            .iter()
+            .for_each(|x| payload.extend(x.to_le_bytes()));
+        put_len(&mut payload, self.values.boolean.len());
+        payload.extend(self.values.boolean.iter().map(|&b| u8::from(b)));
+        put_len(&mut payload, self.values.string.len());
+        for s in &self.values.string {
+            put_bytes(&mut payload, s.as_bytes());
+        }
+        put_bytes(&mut payload, &self.model);
+
+        let mut out = Vec::with_capacity(payload.len() + 64);
+        out.extend(MAGIC);
+        out.extend(FORMAT_VERSION.to_le_bytes());
+        put_bytes(&mut out, guid.as_bytes());
+        out.extend((payload.len() as u64).to_le_bytes());
+        out.extend(payload);
+        let sum = fnv1a(&out);
+        out.extend(sum.to_le_bytes());
+        out
+    }
+
+    /// Reads a buffer written by [`Snapshot::encode`] for this FMU (`guid`, `table`),
+    /// refusing anything truncated, foreign, of another version or corrupted.
+    pub fn decode(bytes: &[u8], guid: &str, table: &Table) -> Result<Snapshot, DecodeError> {
+        let err = |m: String| DecodeError(m);
+        if bytes.len() < MAGIC.len() + 4 + 8 {
+            return Err(err(format!(
+                "the buffer has {} bytes, too few for an FMU state",
+                bytes.len()
+            )));
+        }
+        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        let mut r = Reader { bytes: body, at: 0 };
+        if r.take(MAGIC.len())? != MAGIC {
+            return Err(err("the buffer is not an FMU state of this layer".into()));
+        }
+        let version = r.u32()?;
+        if version != FORMAT_VERSION {
+            return Err(err(format!(
+                "the buffer has format version {version}, this binary reads version {FORMAT_VERSION}"
+            )));
+        }
+        let their_guid = r.bytes()?;
+        if their_guid != guid.as_bytes() {
+            return Err(err(format!(
+                "the buffer is a state of the FMU with GUID '{}', not of this one ('{guid}')",
+                String::from_utf8_lossy(their_guid)
+            )));
+        }
+        let declared = r.u64()?;
+        let remaining = (body.len() - r.at) as u64;
+        if declared != remaining {
+            return Err(err(format!(
+                "the buffer declares {declared} payload bytes but holds {remaining}"
+            )));
+        }
+        let want = u64::from_le_bytes(sum.try_into().map_err(|_| err("no checksum".into()))?);
+        if fnv1a(body) != want {
+            return Err(err(
+                "the buffer's checksum does not match: it is corrupted".into()
+            ));
+        }
+        let state = State::from_u8(r.u8()?)
+            .ok_or_else(|| err("the buffer holds an unknown instance state".into()))?;
+        let time = r.f64()?;
+        let has_stop = r.u8()? != 0;
+        let stop = r.f64()?;
+        let real = r.count(table.real.len(), "Real")?;
+        let real = (0..real).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+        let integer = r.count(table.integer.len(), "Integer")?;
+        let integer = (0..integer)
+            .map(|_| r.i32())
+            .collect::<Result<Vec<_>, _>>()?;
+        let boolean = r.count(table.boolean.len(), "Boolean")?;
+        let boolean = (0..boolean)
+            .map(|_| Ok(r.u8()? != 0))
+            .collect::<Result<Vec<_>, _>>()?;
+        let string = r.count(table.string.len(), "String")?;
+        let string = (0..string)
+            .map(|_| {
+                String::from_utf8(r.bytes()?.to_vec())
+                    .map_err(|_| err("a String value is not UTF-8".into()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let model = r.bytes()?.to_vec();
+        if r.at != body.len() {
+            return Err(err("the buffer has trailing bytes".into()));
+        }
+        if !time.is_finite() || real.iter().any(|x| !x.is_finite()) {
+            return Err(err(
+                "the buffer holds a non-finite time or Real value".into()
+            ));
+        }
+        Ok(Snapshot {
+            state,
+            time,
+            stop_time: has_stop.then_some(stop),
+            values: Values {
+                real,
+                integer,
+                boolean,
+                string,
+            },
+            model,
+        })
+    }
+}
+
+fn put_len(out: &mut Vec<u8>, n: usize) {
+    out.extend((n as u32).to_le_bytes());
+}
+
+fn put_bytes(out: &mut Vec<u8>, bytes: &[u8]) {
+    put_len(out, bytes.len());
+    out.extend(bytes);
+}
+
+/// 64-bit FNV-1a: catches truncation and random corruption; not a security check.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], DecodeError> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len());
+        let end = end.ok_or_else(|| DecodeError("the buffer is truncated".into()))?;
+        let slice = &self.bytes[self.at..end];
+        self.at = end;
+        Ok(slice)
+    }
+
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], DecodeError> {
+        let mut a = [0; N];
+        a.copy_from_slice(self.take(N)?);
+        Ok(a)
+    }
+
+    fn u8(&mut self) -> Result<u8, DecodeError> {
+        Ok(self.array::<1>()?[0])
+    }
+
+    fn u32(&mut self) -> Result<u32, DecodeError> {
+        self.array().map(u32::from_le_bytes)
+    }
+
+    fn u64(&mut self) -> Result<u64, DecodeError> {
+        self.array().map(u64::from_le_bytes)
+    }
+
+    fn i32(&mut self) -> Result<i32, DecodeError> {
+        self.array().map(i32::from_le_bytes)
+    }
+
+    fn f64(&mut self) -> Result<f64, DecodeError> {
+        self.array().map(f64::from_le_bytes)
+    }
+
+    fn bytes(&mut self) -> Result<&'a [u8], DecodeError> {
+        let n = self.u32()? as usize;
+        self.take(n)
+    }
+
+    fn count(&mut self, want: usize, what: &str) -> Result<usize, DecodeError> {
+        let n = self.u32()? as usize;
+        if n != want {
+            return Err(DecodeError(format!(
+                "the buffer holds {n} {what} values, this FMU has {want}"
+            )));
+        }
+        Ok(n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::values::Meta;
+    use model_description::{Causality, Variability};
+
+    fn table() -> Table {
+        let meta = |name: &str| Meta {
+            name: name.into(),
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            min: None,
+            max: None,
+        };
+        Table {
+            real: vec![meta("a"), meta("b")],
+            integer: vec![meta("i")],
+            boolean: vec![meta("f")],
+            string: vec![meta("s")],
+        }
+    }
+
+    fn snapshot() -> Snapshot {
+        Snapshot {
+            state: State::StepComplete,
+            time: 0.125,
+            stop_time: Some(10.0),
+            values: Values {
+                real: vec![1.5, -0.0],
+                integer: vec![-7],
+                boolean: vec![true],
+                string: vec!["é x".into()],
+            },
+            model: vec![1, 2, 3],
+        }
+    }
+
+    #[test]
+    fn round_trips_bit_exactly() {
+        let bytes = snapshot().encode("{g}");
+        let back = Snapshot::decode(&bytes, "{g}", &table()).unwrap();
+        assert_eq!(back, snapshot());
+        assert_eq!(back.values.real[1].to_bits(), (-0.0f64).to_bits());
+    }
+
+    #[test]
+    fn refuses_truncated_foreign_versioned_and_corrupted_buffers() {
+        let bytes = snapshot().encode("{g}");
+        for n in 0..bytes.len() {
+            assert!(
+                Snapshot::decode(&bytes[..n], "{g}", &table()).is_err(),
+                "prefix {n}"
+            );
+        }
+        let other = Snapshot::decode(&bytes, "{h}", &table()).unwrap_err();
+        assert!(other.0.contains("GUID '{g}'"), "{other:?}");
+        let mut versioned = bytes.clone();
+        versioned[8] = 2;
+        assert!(Snapshot::decode(&versioned, "{g}", &table())
+            .unwrap_err()
+            .0
+            .contains("version 2"));
+        for i in 0..bytes.len() {
+            let mut flipped = bytes.clone();
+            flipped[i] ^= 0x10;
+            assert!(
+                Snapshot::decode(&flipped, "{g}", &table()).is_err(),
+                "byte {i}"
+            );
+        }
+    }
+}

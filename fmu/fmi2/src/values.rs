@@ -1,0 +1,249 @@
+//! Variable values indexed by value reference, and the rules for who may set what when.
+
+use crate::state::State;
+use model_description::{BaseType, Causality, Initial, ModelDescription, Value, Variability};
+
+/// What the layer needs to know about one variable to get or set it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Meta {
+    /// Variable name, for messages.
+    pub name: String,
+    /// Causality.
+    pub causality: Causality,
+    /// Variability.
+    pub variability: Variability,
+    /// The effective `initial` (the standard's default when the attribute is omitted);
+    /// `None` for inputs and the independent variable, which have none.
+    pub initial: Option<Initial>,
+    /// Smallest allowed value (Real and Integer).
+    pub min: Option<f64>,
+    /// Largest allowed value (Real and Integer).
+    pub max: Option<f64>,
+}
+
+impl Meta {
+    /// Why the variable may not be set in `state`, or `None` if it may.
+    pub fn refuse_set(&self, state: State) -> Option<&'static str> {
+        let exact_or_approx = matches!(self.initial, Some(Initial::Exact | Initial::Approx));
+        let input = self.causality == Causality::Input;
+        if self.variability == Variability::Constant {
+            return Some("constants cannot be set");
+        }
+        match state {
+            State::Instantiated if input || exact_or_approx => None,
+            State::Instantiated => {
+                Some("before initialization only inputs and variables with initial=exact|approx may be set")
+            }
+            State::InitializationMode if input || self.initial == Some(Initial::Exact) => None,
+            State::InitializationMode => {
+                Some("in initialization mode only inputs and variables with initial=exact may be set")
+            }
+            State::StepComplete
+                if input
+                    || (self.causality == Causality::Parameter
+                        && self.variability == Variability::Tunable) =>
+            {
+                None
+            }
+            State::StepComplete => {
+                Some("after initialization only inputs and tunable parameters may be set")
+            }
+            _ => Some("values cannot be set in this state"),
+        }
+    }
+
+    /// A short "(causality, variability)" label for messages.
+    pub fn kind(&self) -> String {
+        format!("{:?}, {:?}", self.causality, self.variability).to_lowercase()
+    }
+}
+
+/// The standard's default for an omitted `initial` attribute (FMI 2.0 §2.2.7).
+pub fn effective_initial(
+    causality: Causality,
+    variability: Variability,
+    initial: Option<Initial>,
+) -> Option<Initial> {
+    if initial.is_some() {
+        return initial;
+    }
+    match (causality, variability) {
+        (Causality::Input | Causality::Independent, _) => None,
+        (Causality::Parameter, _) | (_, Variability::Constant) => Some(Initial::Exact),
+        _ => Some(Initial::Calculated),
+    }
+}
+
+/// Per-base-type metadata indexed by value reference.
+#[derive(Clone, Debug, Default)]
+pub struct Table {
+    /// Real variables, `real[vr]`.
+    pub real: Vec<Meta>,
+    /// Integer variables.
+    pub integer: Vec<Meta>,
+    /// Boolean variables.
+    pub boolean: Vec<Meta>,
+    /// String variables.
+    pub string: Vec<Meta>,
+}
+
+impl Table {
+    /// Builds the table; value references must be dense (0..n) per base type so
+    /// that dispatch is an index, not a search.
+    pub fn new(description: &ModelDescription) -> Result<Table, String> {
+        let mut slots: [Vec<Option<Meta>>; 4] = Default::default();
+        for var in &description.variables {
+            let (min, max) = match &var.value {
+                Value::Real { min, max, .. } => (*min, *max),
+                Value::Integer { min, max, .. } => (min.map(f64::from), max.map(f64::from)),
+                _ => (None, None),
+            };
+            let meta = Meta {
+                name: var.name.clone(),
+                causality: var.causality,
+                variability: var.variability,
+                initial: effective_initial(var.causality, var.variability, var.initial),
+                min,
+                max,
+            };
+            let slot = &mut slots[base_index(var.base_type())];
+            let vr = var.value_reference as usize;
+            if slot.len() <= vr {
+                slot.resize(vr + 1, None);
+            }
+            if let Some(other) = &slot[vr] {
+                return Err(format!(
+                    "variables '{}' and '{}' share value reference {vr}",
+                    other.name, var.name
+                ));
+            }
+            slot[vr] = Some(meta);
+        }
+        let [real, integer, boolean, string] = slots.map(|slot| {
+            let n = slot.len();
+            let dense: Vec<Meta> = slot.into_iter().flatten().collect();
+            (dense.len() == n).then_some(dense).ok_or(n)
+        });
+        let dense = |r: Result<Vec<Meta>, usize>, what: &str| {
+            r.map_err(|n| format!("{what} value references must be 0..{n} without gaps"))
+        };
+        Ok(Table {
+            real: dense(real, "Real")?,
+            integer: dense(integer, "Integer")?,
+            boolean: dense(boolean, "Boolean")?,
+            string: dense(string, "String")?,
+        })
+    }
+}
+
+fn base_index(base: BaseType) -> usize {
+    match base {
+        BaseType::Real => 0,
+        BaseType::Integer => 1,
+        BaseType::Boolean => 2,
+        BaseType::String => 3,
+    }
+}
+
+/// The values of all variables, indexed by value reference, per base type.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Values {
+    /// Real values.
+    pub real: Vec<f64>,
+    /// Integer values.
+    pub integer: Vec<i32>,
+    /// Boolean values.
+    pub boolean: Vec<bool>,
+    /// String values.
+    pub string: Vec<String>,
+}
+
+impl Values {
+    /// The start values of `description` (zero, false or empty where there is none).
+    pub fn start(description: &ModelDescription, table: &Table) -> Values {
+        let mut values = Values {
+            real: vec![0.0; table.real.len()],
+            integer: vec![0; table.integer.len()],
+            boolean: vec![false; table.boolean.len()],
+            string: vec![String::new(); table.string.len()],
+        };
+        for var in &description.variables {
+            let vr = var.value_reference as usize;
+            match &var.value {
+                Value::Real { start: Some(s), .. } => values.real[vr] = *s,
+                Value::Integer { start: Some(s), .. } => values.integer[vr] = *s,
+                Value::Boolean { start: Some(s) } => values.boolean[vr] = *s,
+                Value::String { start: Some(s) } => values.string[vr].clone_from(s),
+                _ => {}
+            }
+        }
+        values
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn meta(causality: Causality, variability: Variability, initial: Option<Initial>) -> Meta {
+        Meta {
+            name: "x".into(),
+            causality,
+            variability,
+            initial: effective_initial(causality, variability, initial),
+            min: None,
+            max: None,
+        }
+    }
+
+    #[test]
+    fn inputs_are_settable_in_every_writable_state() {
+        let input = meta(Causality::Input, Variability::Continuous, None);
+        for state in [
+            State::Instantiated,
+            State::InitializationMode,
+            State::StepComplete,
+        ] {
+            assert_eq!(input.refuse_set(state), None, "{state:?}");
+        }
+        assert!(input.refuse_set(State::Terminated).is_some());
+    }
+
+    #[test]
+    fn exact_outputs_settable_only_before_initialization_ends() {
+        let out = meta(
+            Causality::Output,
+            Variability::Continuous,
+            Some(Initial::Exact),
+        );
+        assert_eq!(out.refuse_set(State::Instantiated), None);
+        assert_eq!(out.refuse_set(State::InitializationMode), None);
+        assert!(out.refuse_set(State::StepComplete).is_some());
+        let approx = meta(
+            Causality::Output,
+            Variability::Continuous,
+            Some(Initial::Approx),
+        );
+        assert_eq!(approx.refuse_set(State::Instantiated), None);
+        assert!(approx.refuse_set(State::InitializationMode).is_some());
+    }
+
+    #[test]
+    fn fixed_parameters_freeze_after_initialization_tunable_do_not() {
+        let fixed = meta(Causality::Parameter, Variability::Fixed, None);
+        let tunable = meta(Causality::Parameter, Variability::Tunable, None);
+        assert_eq!(fixed.refuse_set(State::InitializationMode), None);
+        assert!(fixed.refuse_set(State::StepComplete).is_some());
+        assert_eq!(tunable.refuse_set(State::StepComplete), None);
+    }
+
+    #[test]
+    fn calculated_outputs_and_constants_are_never_settable() {
+        let calc = meta(Causality::Output, Variability::Discrete, None);
+        let constant = meta(Causality::Output, Variability::Constant, None);
+        for state in State::ALL {
+            assert!(calc.refuse_set(state).is_some());
+            assert!(constant.refuse_set(state).is_some());
+        }
+    }
+}

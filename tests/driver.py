@@ -1,0 +1,163 @@
+"""Driving BicycleLPV through fmpy's low-level API, with the FMU's log captured."""
+
+from __future__ import annotations
+
+import itertools
+from ctypes import byref
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from fmpy.fmi2 import (
+    FMU2Slave,
+    calloc,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    free,
+)
+from fmpy.logging import addLoggerProxy
+
+from reference import INPUT_NAMES, STATE_NAMES
+
+# --------------------------------------------------------------------------- the logger
+
+
+@dataclass(frozen=True)
+class LogRecord:
+    instance: str
+    status: int
+    category: str
+    message: str
+
+
+class FmuLog:
+    """Every message any FMU in this process sends through an fmpy-installed logger.
+
+    fmpy formats the C variadic message in a native proxy (`addLoggerProxy`)
+    that keeps ONE target function per process, so there is one Python logger
+    for the whole session; tests tell their messages apart by instance name.
+    """
+
+    records: list[LogRecord] = []
+
+    @staticmethod
+    def _receive(_env, instance_name, status, category, message):
+        record = LogRecord(
+            instance=(instance_name or b"").decode("utf-8", "replace"),
+            status=int(status),
+            category=(category or b"").decode("utf-8", "replace"),
+            message=(message or b"").decode("utf-8", "replace"),
+        )
+        FmuLog.records.append(record)
+        print(f"[FMU log] {record.instance} status={record.status} {record.category}: {record.message}")
+
+    # Module-level lifetime: the native proxy keeps a raw pointer to this thunk.
+    c_logger = fmi2CallbackLoggerTYPE(_receive)
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = c_logger
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(byref(callbacks))
+
+    @classmethod
+    def of(cls, instance: str) -> list[LogRecord]:
+        return [r for r in cls.records if r.instance == instance]
+
+
+_instance_counter = itertools.count()
+
+
+def unique_instance_name(prefix: str = "bicycle") -> str:
+    return f"{prefix}-{next(_instance_counter)}"
+
+
+# --------------------------------------------------------------------------- an fmpy driver
+
+
+class Bicycle:
+    """One BicycleLPV instance driven through fmpy's low-level FMU2Slave.
+
+    The driver keeps the master's clock (`time`): each `step(h)` calls
+    fmi2DoStep(time, h) and then advances time by h, as a master does.
+    """
+
+    def __init__(self, unzipdir: Path, model_description, instance_name: str | None = None, logging_on=False):
+        self.name = instance_name or unique_instance_name()
+        self.model_description = model_description
+        self.vr = {v.name: v.valueReference for v in model_description.modelVariables}
+        self.fmu = FMU2Slave(
+            guid=model_description.guid,
+            unzipDirectory=str(unzipdir),
+            modelIdentifier=model_description.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
+        self.fmu.instantiate(callbacks=FmuLog.callbacks, loggingOn=logging_on)
+        self.time = 0.0
+        self.initialized = False
+
+    # values
+    def set(self, **values: float) -> None:
+        names = list(values)
+        self.fmu.setReal([self.vr[n] for n in names], [values[n] for n in names])
+
+    def get(self, *names: str) -> np.ndarray:
+        return np.array(self.fmu.getReal([self.vr[n] for n in names]))
+
+    def state(self) -> np.ndarray:
+        """[phi, delta, phi_dot, delta_dot] as the FMU reports them."""
+        return self.get(*STATE_NAMES)
+
+    def inputs(self) -> dict[str, float]:
+        return dict(zip(INPUT_NAMES, self.get(*INPUT_NAMES)))
+
+    # life cycle
+    def initialize(self, start_time: float = 0.0, **start_values: float) -> "Bicycle":
+        self.fmu.setupExperiment(startTime=start_time)
+        if start_values:
+            self.set(**start_values)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        self.time = start_time
+        self.initialized = True
+        return self
+
+    def step(self, h: float) -> np.ndarray:
+        self.fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        self.time += h
+        return self.state()
+
+    def run(self, segments) -> np.ndarray:
+        """Apply each segment's inputs, step it, and return the states at every communication point."""
+        rows = [self.state()]
+        for seg in segments:
+            self.set(v=seg.v, T_delta=seg.T_delta, T_phi=seg.T_phi)
+            rows.append(self.step(seg.h))
+        return np.array(rows)
+
+    def log(self) -> list[LogRecord]:
+        return FmuLog.of(self.name)
+
+    def close(self) -> None:
+        if self.fmu is None:
+            return
+        try:
+            if self.initialized:
+                self.fmu.terminate()
+        except Exception as error:  # a terminate refused is reported, not masked
+            print(f"{self.name}: fmi2Terminate failed: {error}")
+        finally:
+            self.fmu.freeInstance()
+            self.fmu = None
+
+
+
+def run_fresh(unzipdir, model_description, segments, **start_values) -> np.ndarray:
+    """States of a fresh, single-instance run (the baseline other runs must equal)."""
+    bike = Bicycle(unzipdir, model_description)
+    try:
+        bike.initialize(**start_values)
+        return bike.run(segments)
+    finally:
+        bike.close()

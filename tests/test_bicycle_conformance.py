@@ -1,0 +1,236 @@
+"""BicycleLPV.fmu against the FMI 2.0 rules and the interface contract.
+
+Static checks only: the archive, modelDescription.xml and the shared library.
+"""
+
+from __future__ import annotations
+
+import re
+import stat
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import fmpy
+import pytest
+from fmpy.validation import validate_fmu
+from lxml import etree
+
+# Every function of the FMI 2.0 C API: common (25), Model Exchange (10), Co-Simulation (9).
+FMI2_FUNCTIONS = frozenset(
+    {
+        # common
+        "fmi2GetTypesPlatform",
+        "fmi2GetVersion",
+        "fmi2SetDebugLogging",
+        "fmi2Instantiate",
+        "fmi2FreeInstance",
+        "fmi2SetupExperiment",
+        "fmi2EnterInitializationMode",
+        "fmi2ExitInitializationMode",
+        "fmi2Terminate",
+        "fmi2Reset",
+        "fmi2GetReal",
+        "fmi2GetInteger",
+        "fmi2GetBoolean",
+        "fmi2GetString",
+        "fmi2SetReal",
+        "fmi2SetInteger",
+        "fmi2SetBoolean",
+        "fmi2SetString",
+        "fmi2GetFMUstate",
+        "fmi2SetFMUstate",
+        "fmi2FreeFMUstate",
+        "fmi2SerializedFMUstateSize",
+        "fmi2SerializeFMUstate",
+        "fmi2DeSerializeFMUstate",
+        "fmi2GetDirectionalDerivative",
+        # Model Exchange
+        "fmi2EnterEventMode",
+        "fmi2NewDiscreteStates",
+        "fmi2EnterContinuousTimeMode",
+        "fmi2CompletedIntegratorStep",
+        "fmi2SetTime",
+        "fmi2SetContinuousStates",
+        "fmi2GetDerivatives",
+        "fmi2GetEventIndicators",
+        "fmi2GetContinuousStates",
+        "fmi2GetNominalsOfContinuousStates",
+        # Co-Simulation
+        "fmi2SetRealInputDerivatives",
+        "fmi2GetRealOutputDerivatives",
+        "fmi2DoStep",
+        "fmi2CancelStep",
+        "fmi2GetStatus",
+        "fmi2GetRealStatus",
+        "fmi2GetIntegerStatus",
+        "fmi2GetBooleanStatus",
+        "fmi2GetStringStatus",
+    }
+)
+
+# The C runtime: the only libraries an FMU binary may need on a stock Linux.
+C_RUNTIME = ("linux-vdso.so", "libc.so", "libm.so", "libgcc_s.so", "ld-linux")
+
+FMI2_XSD = Path(fmpy.__file__).parent / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
+
+# name -> (causality, variability, initial, start, unit, displayUnit), from the interface contract
+CONTRACT_VARIABLES = {
+    "T_delta": ("input", "continuous", None, 0.0, "N.m", None),
+    "T_phi": ("input", "continuous", None, 0.0, "N.m", None),
+    "v": ("input", "continuous", None, 2.0, "m/s", None),
+    "phi": ("output", "continuous", "exact", 0.0, "rad", "deg"),
+    "delta": ("output", "continuous", "exact", 0.0, "rad", "deg"),
+    "phi_dot": ("output", "continuous", "exact", 0.0, "rad/s", None),
+    "delta_dot": ("output", "continuous", "exact", 0.0, "rad/s", None),
+}
+
+
+def test_fmpy_validation_finds_no_problem(fmu_path):
+    problems = validate_fmu(str(fmu_path))
+    assert problems == [], "\n".join(problems)
+
+
+def test_model_description_validates_against_fmi2_xsd(fmu_path):
+    schema = etree.XMLSchema(etree.parse(str(FMI2_XSD)))
+    with zipfile.ZipFile(fmu_path) as archive:
+        document = etree.fromstring(archive.read("modelDescription.xml"))
+    assert schema.validate(document), "\n".join(str(e) for e in schema.error_log)
+
+
+def test_fmutool_check_reports_compliant(fmu_path):
+    fmutool = Path(sys.executable).parent / "fmutool"
+    result = subprocess.run(
+        [str(fmutool), "-input", str(fmu_path), "-check"], capture_output=True, text=True, timeout=120
+    )
+    output = re.sub(r"\x1b\[[0-9;]*m", "", result.stdout + result.stderr)
+    print(output)
+    # fmutool exits 7 (CHECK_FAILED) when a checker logged an error; 0 means every check passed.
+    assert result.returncode == 0, output
+    assert "This FMU seems to be compliant with FMI-2.0" in output  # XSD check
+    assert "No semantic error against the FMI-2 standard" in output  # causality/variability/initial/structure
+    assert not [line for line in output.splitlines() if line.startswith(("ERROR", "CRITICAL"))], output
+
+
+# --------------------------------------------------------------------------- the archive
+
+
+def test_archive_paths_are_relative_and_portable(fmu_path):
+    with zipfile.ZipFile(fmu_path) as archive:
+        names = [info.orig_filename for info in archive.infolist()]
+    bad = [n for n in names if n.startswith(("/", "./")) or "\\" in n or re.match(r"^[A-Za-z]:", n) or ".." in n.split("/")]
+    assert bad == [], f"non-portable paths: {bad}"
+
+
+def test_archive_entries_are_stored_or_deflated_plain_files(fmu_path):
+    with zipfile.ZipFile(fmu_path) as archive:
+        for info in archive.infolist():
+            assert info.compress_type in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED), info
+            assert not info.flag_bits & 0x1, f"{info.filename} is encrypted"
+            assert not stat.S_ISLNK(info.external_attr >> 16), f"{info.filename} is a symlink"
+        assert archive.testzip() is None
+
+
+def test_archive_layout(fmu_path, model_description):
+    identifier = model_description.coSimulation.modelIdentifier
+    assert identifier == "BicycleLPV"
+    with zipfile.ZipFile(fmu_path) as archive:
+        names = set(archive.namelist())
+        assert "modelDescription.xml" in names
+        assert f"binaries/linux64/{identifier}.so" in names
+        assert "documentation/index.html" in names
+        documentation = archive.read("documentation/index.html").decode("utf-8")
+    assert "<html" in documentation.lower(), "documentation/index.html is not an HTML page"
+
+
+# --------------------------------------------------------------------------- the shared library
+
+
+def defined_dynamic_symbols(library: Path) -> set[str]:
+    out = subprocess.run(["nm", "-D", "--defined-only", str(library)], check=True, capture_output=True, text=True)
+    return {line.split()[-1].split("@")[0] for line in out.stdout.splitlines() if line.strip()}
+
+
+def test_library_exports_exactly_the_44_fmi2_functions(shared_library):
+    assert len(FMI2_FUNCTIONS) == 44
+    fmi_symbols = {s for s in defined_dynamic_symbols(shared_library) if s.startswith("fmi2")}
+    assert sorted(FMI2_FUNCTIONS - fmi_symbols) == [], "missing FMI 2.0 functions"
+    assert sorted(fmi_symbols - FMI2_FUNCTIONS) == [], "extra fmi2* symbols"
+
+
+def test_library_links_only_the_c_runtime(shared_library):
+    out = subprocess.run(["ldd", str(shared_library)], check=True, capture_output=True, text=True).stdout
+    print(out)
+    libraries = [Path(line.split()[0]).name for line in out.splitlines() if line.strip()]
+    assert libraries, "ldd listed nothing"
+    foreign = [lib for lib in libraries if not lib.startswith(C_RUNTIME)]
+    assert foreign == [], f"dependencies outside the C runtime: {foreign}"
+    assert "not found" not in out
+
+
+# --------------------------------------------------------------------------- the interface contract
+
+
+@pytest.fixture(scope="module")
+def scalar_variables(fmu_path) -> dict[str, tuple[dict, dict]]:
+    """name -> (ScalarVariable attributes, Real attributes), as written in the XML (no defaults filled in)."""
+    with zipfile.ZipFile(fmu_path) as archive:
+        root = etree.fromstring(archive.read("modelDescription.xml"))
+    return {
+        sv.get("name"): (dict(sv.attrib), dict(sv.find("Real").attrib) if sv.find("Real") is not None else {})
+        for sv in root.iter("ScalarVariable")
+    }
+
+
+@pytest.mark.parametrize("name", sorted(CONTRACT_VARIABLES))
+def test_variable_matches_contract(scalar_variables, name):
+    assert name in scalar_variables, f"no variable {name!r}; have {sorted(scalar_variables)}"
+    attributes, real = scalar_variables[name]
+    causality, variability, initial, start, unit, display_unit = CONTRACT_VARIABLES[name]
+    assert real, f"{name} is not a Real"
+    assert attributes.get("causality") == causality
+    assert attributes.get("variability", "continuous") == variability
+    assert attributes.get("initial") == initial  # inputs must have no initial attribute at all
+    assert "start" in real and float(real["start"]) == start
+    assert real.get("unit") == unit
+    assert real.get("displayUnit") == display_unit
+
+
+def test_no_variables_beyond_contract(model_description):
+    assert sorted(v.name for v in model_description.modelVariables) == sorted(CONTRACT_VARIABLES)
+
+
+def test_units_are_declared(model_description):
+    declared = {u.name: u for u in model_description.unitDefinitions}
+    for unit in {c[4] for c in CONTRACT_VARIABLES.values()}:
+        assert unit in declared, f"unit {unit} used but not in UnitDefinitions"
+    deg = [d for d in declared["rad"].displayUnits if d.name == "deg"]
+    # 180/pi to double precision: a display unit off by more than rounding is a typo.
+    assert deg and abs(deg[0].factor - 57.29577951308232) < 1e-12
+
+
+def test_co_simulation_capabilities(model_description):
+    cs = model_description.coSimulation
+    assert model_description.fmiVersion == "2.0"
+    assert model_description.modelExchange is None
+    assert cs.canHandleVariableCommunicationStepSize
+    assert cs.canGetAndSetFMUstate
+    assert cs.canSerializeFMUstate
+    assert cs.canNotUseMemoryManagementFunctions
+    assert not cs.canBeInstantiatedOnlyOncePerProcess
+
+
+def test_default_experiment_and_log_categories(model_description):
+    experiment = model_description.defaultExperiment
+    # fmpy keeps the attributes as the XML strings.
+    assert [float(experiment.startTime), float(experiment.stopTime), float(experiment.stepSize)] == [0.0, 5.0, 0.01]
+    categories = {c.name for c in model_description.logCategories}
+    assert categories == {"logStatusWarning", "logStatusError", "logStatusFatal", "logEvents", "logCalls"}
+
+
+def test_outputs_are_listed_in_model_structure(model_description):
+    outputs = {o.variable.name for o in model_description.outputs}
+    assert outputs == {"phi", "delta", "phi_dot", "delta_dot"}
+    # initial="exact" outputs are not InitialUnknowns (FMI 2.0 section 2.2.8).
+    assert [u.variable.name for u in model_description.initialUnknowns] == []
