@@ -5,9 +5,11 @@
 //! - [`model`]: the variables and the FMI model built from the two.
 
 pub mod discretization;
+pub mod docs;
 pub mod model;
 pub mod plant;
 
+pub use docs::equations_html;
 pub use model::{description, Bicycle};
 
 #[cfg(feature = "fmu-export")]

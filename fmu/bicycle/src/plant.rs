@@ -11,7 +11,7 @@ pub const STATES: usize = 4;
 /// Entries of rows 3–4 of `A(v)` in eq. (4), as printed in the paper.
 ///
 /// `A[2..4, 0..2] = -M⁻¹ (K0 + v² K2)`, `A[2..4, 2..4] = -M⁻¹ v C1`.
-mod paper {
+pub mod paper {
     /// `-M⁻¹ K0`: the speed-independent stiffness block.
     pub const STIFFNESS_0: [[f64; 2]; 2] = [[13.67, 0.225], [4.857, 10.81]];
     /// `-M⁻¹ K2`: the block multiplied by `v²` (only the steer column is non-zero).

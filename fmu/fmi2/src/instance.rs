@@ -608,3 +608,239 @@ fn range_violation(meta: &Meta, x: f64) -> Option<String> {
         _ => None,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{self, last_message, Integrator, G, K, U, Y};
+
+    fn initialized() -> Box<Instance<Integrator>> {
+        let mut i = testing::instance::<Integrator>();
+        assert_eq!(i.setup_experiment(0.0, None), Fmi2Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+        i
+    }
+
+    fn y(i: &Instance<Integrator>) -> f64 {
+        let mut out = [0.0];
+        assert_eq!(i.get_real(&[Y], &mut out), Fmi2Status::Ok);
+        out[0]
+    }
+
+    #[test]
+    fn instantiate_refuses_bad_arguments() {
+        let guid = Integrator::info().as_ref().unwrap().guid.clone();
+        let args = |name, kind, g: &'static str, cb| InstantiateArgs {
+            instance_name: name,
+            fmu_type: kind,
+            guid: Some(g),
+            resource_location: None,
+            callbacks: cb,
+            logging_on: true,
+        };
+        let g: &'static str = Box::leak(guid.into_boxed_str());
+        let cs = crate::abi::FMI2_CO_SIMULATION;
+        let cb = Some(testing::callbacks());
+        assert!(Instance::<Integrator>::instantiate(args(Some("a"), cs, g, cb)).is_some());
+        assert!(Instance::<Integrator>::instantiate(args(Some(""), cs, g, cb)).is_none());
+        assert!(Instance::<Integrator>::instantiate(args(None, cs, g, cb)).is_none());
+        assert!(Instance::<Integrator>::instantiate(args(Some("a"), 0, g, cb)).is_none());
+        assert!(Instance::<Integrator>::instantiate(args(Some("a"), cs, "{x}", cb)).is_none());
+        assert!(Instance::<Integrator>::instantiate(args(Some("a"), cs, g, None)).is_none());
+    }
+
+    #[test]
+    fn resource_location_is_decoded() {
+        let i = testing::instance::<Integrator>();
+        assert_eq!(
+            i.resource_dir(),
+            Some(std::path::Path::new("/tmp/with space"))
+        );
+    }
+
+    #[test]
+    fn out_of_sequence_calls_are_refused_with_the_state_and_change_nothing() {
+        let mut i = testing::instance::<Integrator>();
+        assert_eq!(i.do_step(0.0, 0.1), Fmi2Status::Error);
+        assert_eq!(i.state(), State::Instantiated);
+        let msg = last_message(&i);
+        assert!(
+            msg.starts_with("fmi2DoStep: illegal call in state instantiated"),
+            "{msg}"
+        );
+        assert!(msg.contains("stepComplete"), "{msg}");
+        assert_eq!(i.exit_initialization_mode(), Fmi2Status::Error);
+        assert_eq!(i.terminate(), Fmi2Status::Error);
+        let mut out = [0.0];
+        assert_eq!(i.get_real(&[Y], &mut out), Fmi2Status::Error);
+        assert_eq!(i.state(), State::Instantiated);
+    }
+
+    #[test]
+    fn steps_integrate_and_time_must_continue() {
+        let mut i = initialized();
+        assert_eq!(i.set_real(&[U], &[2.0]), Fmi2Status::Ok);
+        assert_eq!(i.do_step(0.0, 0.5), Fmi2Status::Ok);
+        assert_eq!(y(&i), 1.0);
+        assert_eq!(i.do_step(0.25, 0.5), Fmi2Status::Error);
+        let msg = last_message(&i);
+        assert!(
+            msg.contains("currentCommunicationPoint is 0.25 but the instance is at 0.5"),
+            "{msg}"
+        );
+        for h in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            assert_eq!(i.do_step(0.5, h), Fmi2Status::Error, "h = {h}");
+            assert!(
+                last_message(&i).contains("communicationStepSize is"),
+                "h = {h}"
+            );
+        }
+        assert_eq!(i.do_step(f64::NAN, 0.1), Fmi2Status::Error);
+        assert_eq!(
+            (i.time(), y(&i), i.state()),
+            (0.5, 1.0, State::StepComplete)
+        );
+        // A master that computes t = k·h drifts by ulps from the summed time: accepted.
+        assert_eq!(i.do_step(0.5 + 1e-15, 0.5), Fmi2Status::Ok);
+    }
+
+    #[test]
+    fn set_rules_follow_causality_variability_and_state() {
+        let mut i = testing::instance::<Integrator>();
+        // Before initialization: exact outputs and fixed parameters may be set.
+        assert_eq!(i.set_real(&[Y, K], &[0.5, 2.0]), Fmi2Status::Ok);
+        assert_eq!(i.set_integer(&[0], &[7]), Fmi2Status::Ok);
+        assert_eq!(i.set_string(&[0], &[Some("x")]), Fmi2Status::Ok);
+        let mut i = {
+            assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+            assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+            i
+        };
+        assert_eq!(y(&i), 0.5);
+        assert_eq!(i.set_real(&[Y], &[1.0]), Fmi2Status::Error);
+        assert!(
+            last_message(&i).contains("cannot set 'y' (output, continuous) in state stepComplete")
+        );
+        assert_eq!(i.set_real(&[K], &[1.0]), Fmi2Status::Error);
+        assert_eq!(i.set_integer(&[0], &[1]), Fmi2Status::Error);
+        assert_eq!(i.set_string(&[0], &[Some("y")]), Fmi2Status::Error);
+        assert_eq!(i.set_real(&[G], &[3.0]), Fmi2Status::Ok, "tunable");
+        assert_eq!(i.set_boolean(&[0], &[false]), Fmi2Status::Ok, "tunable");
+        let mut label = i.get_string(&[0]).unwrap().iter().map(|s| s.to_owned());
+        assert_eq!(label.next().unwrap().to_str().unwrap(), "x");
+    }
+
+    #[test]
+    fn bad_values_and_references_are_refused_before_anything_is_written() {
+        let mut i = initialized();
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(i.set_real(&[U], &[bad]), Fmi2Status::Error);
+            assert!(
+                last_message(&i).contains("'u' must be a finite number"),
+                "{}",
+                last_message(&i)
+            );
+        }
+        // The first pair is fine, the second is not: neither is written.
+        assert_eq!(i.set_real(&[U, 99], &[5.0, 1.0]), Fmi2Status::Error);
+        assert!(last_message(&i).contains("value reference 99 does not exist"));
+        assert_eq!(i.set_real(&[U, U], &[5.0, f64::NAN]), Fmi2Status::Error);
+        let mut u = [1.0];
+        assert_eq!(i.get_real(&[U], &mut u), Fmi2Status::Ok);
+        assert_eq!(u, [0.0]);
+        assert_eq!(i.get_real(&[7], &mut u), Fmi2Status::Error);
+        assert_eq!(i.set_string(&[0], &[None]), Fmi2Status::Error);
+    }
+
+    #[test]
+    fn ranges_are_enforced_on_set() {
+        let mut i = testing::instance::<Integrator>();
+        assert_eq!(i.set_real(&[K], &[-1.0]), Fmi2Status::Error);
+        assert!(
+            last_message(&i).contains("'k' must be >= 0, got -1"),
+            "{}",
+            last_message(&i)
+        );
+        assert_eq!(i.set_real(&[K], &[11.0]), Fmi2Status::Error);
+        assert_eq!(i.set_real(&[K], &[10.0]), Fmi2Status::Ok);
+    }
+
+    #[test]
+    fn snapshot_restore_and_serialization_resume_bit_exactly() {
+        let mut i = initialized();
+        i.set_real(&[U], &[0.3]);
+        for k in 0..5 {
+            assert_eq!(i.do_step(f64::from(k) * 0.1, 0.1), Fmi2Status::Ok);
+        }
+        let saved = i.snapshot();
+        let bytes = i.serialize(&saved);
+        let run = |i: &mut Instance<Integrator>| {
+            for k in 5..10 {
+                i.set_real(&[U], &[f64::from(k).sin()]);
+                assert_eq!(i.do_step(i.time(), 0.1), Fmi2Status::Ok);
+            }
+            (y(i).to_bits(), i.model.steps)
+        };
+        let straight = run(&mut i);
+        assert_eq!(i.restore(&saved), Fmi2Status::Ok);
+        assert_eq!(run(&mut i), straight);
+        let mut other = testing::instance::<Integrator>();
+        let decoded = other.deserialize(&bytes).unwrap();
+        assert_eq!(other.restore(&decoded), Fmi2Status::Ok);
+        assert_eq!(other.state(), State::StepComplete);
+        assert_eq!(run(&mut other), straight);
+        assert!(other.deserialize(&bytes[..bytes.len() - 1]).is_err());
+        assert!(last_message(&other).starts_with("fmi2DeSerializeFMUstate: refused"));
+    }
+
+    #[test]
+    fn reset_returns_to_instantiated_with_start_values() {
+        let mut i = initialized();
+        i.set_real(&[U], &[1.0]);
+        i.do_step(0.0, 1.0);
+        assert_eq!(i.reset(), Fmi2Status::Ok);
+        assert_eq!(
+            (i.state(), i.time(), i.model.steps),
+            (State::Instantiated, 0.0, 0)
+        );
+        assert_eq!(i.values, Values::start(&i.info.description, &i.info.table));
+    }
+
+    #[test]
+    fn a_failing_step_leaves_values_and_enters_the_error_state() {
+        let mut i = initialized();
+        i.set_real(&[U], &[f64::MAX]);
+        i.set_real(&[G], &[f64::MAX]);
+        assert_eq!(i.do_step(0.0, 1.0), Fmi2Status::Error);
+        assert_eq!(i.state(), State::Error);
+        assert!(last_message(&i).contains("fmi2DoStep: y overflowed"));
+        assert_eq!(
+            i.do_step(0.0, 1.0),
+            Fmi2Status::Error,
+            "error state refuses stepping"
+        );
+        let mut out = [1.0];
+        assert_eq!(
+            i.get_real(&[Y], &mut out),
+            Fmi2Status::Ok,
+            "values stay readable"
+        );
+        assert_eq!(out, [0.0]);
+        assert_eq!(i.reset(), Fmi2Status::Ok);
+    }
+
+    #[test]
+    fn debug_logging_categories_switch_and_unknown_names_are_refused() {
+        let mut i = initialized();
+        assert_eq!(i.set_debug_logging(true, ["logCalls"]), Fmi2Status::Ok);
+        i.do_step(0.0, 0.1);
+        assert_eq!(last_message(&i), "fmi2DoStep(t=0, h=0.1)");
+        assert_eq!(i.set_debug_logging(true, ["logAll"]), Fmi2Status::Error);
+        assert!(last_message(&i).contains("unknown log category 'logAll'"));
+        assert_eq!(i.set_debug_logging(false, []), Fmi2Status::Ok);
+        let before = i.log.captured.borrow().len();
+        i.do_step(0.1, 0.1);
+        assert_eq!(i.log.captured.borrow().len(), before, "all categories off");
+    }
+}

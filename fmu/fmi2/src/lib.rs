@@ -19,6 +19,9 @@ pub mod state;
 pub mod uri;
 pub mod values;
 
+#[cfg(test)]
+mod testing;
+
 pub use abi::Fmi2Status;
 pub use instance::{Instance, InstantiateArgs};
 pub use logging::{log_categories, Category, Logger};

@@ -104,6 +104,9 @@ pub struct Logger {
     pub(crate) callbacks: Option<Fmi2CallbackFunctions>,
     pub(crate) instance_name: CString,
     enabled: u8,
+    /// Messages as they would reach the importer, so tests can read them.
+    #[cfg(test)]
+    pub(crate) captured: std::cell::RefCell<Vec<(Fmi2Status, &'static str, String)>>,
 }
 
 impl Logger {
@@ -121,6 +124,8 @@ impl Logger {
             } else {
                 STATUS_CATEGORIES
             },
+            #[cfg(test)]
+            captured: Default::default(),
         }
     }
 
@@ -137,7 +142,8 @@ impl Logger {
     /// Whether messages of `category` reach the importer: check before formatting.
     #[inline]
     pub fn enabled(&self, category: Category) -> bool {
-        self.enabled & category.bit() != 0 && self.callbacks.is_some_and(|c| c.logger.is_some())
+        self.enabled & category.bit() != 0
+            && (cfg!(test) || self.callbacks.is_some_and(|c| c.logger.is_some()))
     }
 
     /// Switches categories on or off (`fmi2SetDebugLogging`); all of them when `names` is empty.
@@ -171,6 +177,10 @@ impl Logger {
         if self.enabled(category) {
             // A NUL inside the message would cut it short in C: show it instead.
             let text = CString::new(message.replace('\0', "\\0")).unwrap_or_default();
+            #[cfg(test)]
+            self.captured
+                .borrow_mut()
+                .push((status, category.name(), message.to_owned()));
             self.emit(status, category.c_name(), &text);
         }
     }

@@ -1,0 +1,163 @@
+//! A small model for the layer's own tests: `y' = k·g·u` with parameters of
+//! every kind, so that each rule of the layer has something to act on.
+
+use crate::abi::Fmi2CallbackFunctions;
+use crate::{Instance, InstantiateArgs, Logger, Model, ModelError, Values};
+use model_description::{
+    Causality as C, CoSimulation, Initial, ModelDescription, ScalarVariable, Variability as V,
+};
+
+pub(crate) const U: u32 = 0;
+pub(crate) const Y: u32 = 1;
+pub(crate) const K: u32 = 2;
+pub(crate) const G: u32 = 3;
+
+pub(crate) fn description(identifier: &str) -> ModelDescription {
+    ModelDescription {
+        model_name: identifier.into(),
+        description: "test integrator".into(),
+        author: String::new(),
+        version: "0".into(),
+        generation_tool: "tests".into(),
+        co_simulation: CoSimulation {
+            model_identifier: identifier.into(),
+            needs_execution_tool: false,
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        },
+        unit_definitions: vec![],
+        log_categories: crate::log_categories(),
+        default_experiment: None,
+        variables: vec![
+            ScalarVariable::real("u", U)
+                .causality(C::Input)
+                .start_real(0.0),
+            ScalarVariable::real("y", Y)
+                .causality(C::Output)
+                .initial(Initial::Exact)
+                .start_real(0.0)
+                .depends_on(&[]),
+            ScalarVariable::real("k", K)
+                .causality(C::Parameter)
+                .variability(V::Fixed)
+                .start_real(1.0)
+                .range(Some(0.0), Some(10.0)),
+            ScalarVariable::real("g", G)
+                .causality(C::Parameter)
+                .variability(V::Tunable)
+                .start_real(1.0),
+            ScalarVariable::integer("n", 0)
+                .causality(C::Parameter)
+                .variability(V::Fixed)
+                .start_integer(3),
+            ScalarVariable::boolean("on", 0)
+                .causality(C::Parameter)
+                .variability(V::Tunable)
+                .start_boolean(true),
+            ScalarVariable::string("label", 0)
+                .causality(C::Parameter)
+                .variability(V::Fixed)
+                .start_string("hello"),
+        ],
+    }
+}
+
+/// The integrator; counts its steps as its own (serialized) state.
+#[derive(Debug)]
+pub(crate) struct Integrator {
+    pub(crate) steps: u64,
+}
+
+impl Model for Integrator {
+    crate::model_info!(description("Integrator"));
+
+    fn new(_: &Values) -> Self {
+        Integrator { steps: 0 }
+    }
+
+    fn exit_initialization(
+        &mut self,
+        _: &mut Values,
+        _: f64,
+        _: &Logger,
+    ) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        _: f64,
+        h: f64,
+        _: &Logger,
+    ) -> Result<(), ModelError> {
+        let r = &mut values.real;
+        if !values.boolean[0] {
+            return Ok(());
+        }
+        let next = r[Y as usize] + r[K as usize] * r[G as usize] * r[U as usize] * h;
+        if !next.is_finite() {
+            return Err(ModelError::error("y overflowed"));
+        }
+        r[Y as usize] = next;
+        self.steps += 1;
+        Ok(())
+    }
+
+    fn save_state(&self, out: &mut Vec<u8>) {
+        out.extend(self.steps.to_le_bytes());
+    }
+
+    fn restore_state(&mut self, bytes: &[u8], _: &Values) -> Option<()> {
+        self.steps = u64::from_le_bytes(bytes.try_into().ok()?);
+        Some(())
+    }
+}
+
+/// Callbacks with no logger: messages are read from the logger's test capture.
+pub(crate) fn callbacks() -> Fmi2CallbackFunctions {
+    Fmi2CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    }
+}
+
+/// A fresh instance of `M` with the right GUID.
+pub(crate) fn instance<M: Model>() -> Box<Instance<M>> {
+    let guid = M::info()
+        .as_ref()
+        .map(|i| i.guid.clone())
+        .unwrap_or_default();
+    let args = InstantiateArgs {
+        instance_name: Some("test"),
+        fmu_type: crate::abi::FMI2_CO_SIMULATION,
+        guid: Some(&guid),
+        resource_location: Some("file:///tmp/with%20space"),
+        callbacks: Some(callbacks()),
+        logging_on: false,
+    };
+    match Instance::<M>::instantiate(args) {
+        Some(i) => i,
+        None => panic!("instantiate failed"),
+    }
+}
+
+/// The last message logged on `inst`.
+pub(crate) fn last_message<M: Model>(inst: &Instance<M>) -> String {
+    inst.log
+        .captured
+        .borrow()
+        .last()
+        .map(|m| m.2.clone())
+        .unwrap_or_default()
+}

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# The project's test command: lint, Rust tests, build the FMUs, then drive them with real importers.
+#
+#   bash tests/run.sh [extra pytest arguments]
+#
+# Meant for a fresh Debian 12 machine, as root, with Rust, python3.11 and pip: it installs the
+# Debian packages the importers need (only those missing), keeps a virtualenv in .venv
+# (reinstalled only when tests/requirements.txt changes), and exits non-zero on any failure.
+set -euo pipefail
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+# --------------------------------------------------------------------------- Debian packages
+# libopenblas-dev, libgfortran-12-dev: BLAS/LAPACK for the synthesis tool.
+# libtbb12, libatomic1, libstdc++6: needed by ecospy's libecosc.so and libcosimpy's libcosimc.so.
+# binutils: nm, used to check the FMU's exported symbols.
+DEBIAN_PACKAGES=(libopenblas-dev libgfortran-12-dev libtbb12 libatomic1 libstdc++6 binutils)
+# Debian's python3.11 needs python3.11-venv for `python3.11 -m venv` (ensurepip).
+if ! python3.11 -c 'import ensurepip' >/dev/null 2>&1; then
+    DEBIAN_PACKAGES+=(python3.11-venv)
+fi
+missing=()
+for package in "${DEBIAN_PACKAGES[@]}"; do
+    if ! dpkg -s "$package" >/dev/null 2>&1; then
+        missing+=("$package")
+    fi
+done
+if ((${#missing[@]})); then
+    step "installing Debian packages: ${missing[*]}"
+    apt-get update
+    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${missing[@]}"
+fi
+
+# --------------------------------------------------------------------------- Python environment
+requirements=tests/requirements.txt
+stamp=.venv/.requirements.sha256
+wanted="$(sha256sum "$requirements" | cut -d' ' -f1) $(python3.11 -c 'import sys; print(sys.version.split()[0])')"
+if [[ ! -x .venv/bin/python ]] || ! .venv/bin/python -c 'import sys' >/dev/null 2>&1; then
+    step "creating .venv"
+    rm -rf .venv
+    python3.11 -m venv .venv
+fi
+if [[ "$(cat "$stamp" 2>/dev/null || true)" != "$wanted" ]]; then
+    step "installing $requirements into .venv"
+    .venv/bin/python -m pip install --disable-pip-version-check --no-input -r "$requirements"
+    echo "$wanted" >"$stamp"
+fi
+
+# --------------------------------------------------------------------------- Rust
+step "cargo fmt --check"
+cargo fmt --all -- --check
+step "cargo clippy"
+cargo clippy --workspace --all-targets -- -D warnings
+step "cargo test"
+cargo test --workspace
+
+# --------------------------------------------------------------------------- build the FMUs
+if [[ -f packaging/build.sh ]]; then
+    step "bash packaging/build.sh"
+    bash packaging/build.sh
+else
+    step "cargo run --release -p packaging (packaging/build.sh not found)"
+    cargo run --release -p packaging
+fi
+
+# --------------------------------------------------------------------------- the FMUs through real importers
+step "pytest tests"
+.venv/bin/python -m pytest tests -q "$@"
