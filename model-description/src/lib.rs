@@ -1,10 +1,19 @@
-//! Typed FMI 2.0 model description, validated when built, written as XML with a
+//! Typed FMI 2.0 model description, validated when written, written as XML with a
 //! content-derived GUID.
 //!
-//! NOTE: interface stub; the writer, validation and reader land next.
+//! NOTE: interface stub; the writer and reader land next.
 
+// The `from_xml` parsers are for the reader, which lands next.
+#[allow(dead_code)]
+mod names;
+mod rules;
 mod types;
+mod validate;
 
+#[cfg(test)]
+mod fixture;
+
+pub use rules::{initial_rule, InitialRule};
 pub use types::*;
 
 /// Why a model description is not a legal FMI 2.0 description.
@@ -20,11 +29,6 @@ impl std::fmt::Display for DescriptionError {
 impl std::error::Error for DescriptionError {}
 
 impl ModelDescription {
-    /// Checks every rule of the FMI 2.0 schema and standard that the types cannot.
-    pub fn validate(&self) -> Result<(), DescriptionError> {
-        Ok(())
-    }
-
     /// The GUID: a hash of the description's content, so it changes exactly when the interface does.
     pub fn guid(&self) -> Result<String, DescriptionError> {
         self.validate()?;

@@ -1,0 +1,128 @@
+//! A representative description for the tests: a plant-like FMU using every feature.
+
+use crate::*;
+
+pub(crate) fn example() -> ModelDescription {
+    let rad = Unit {
+        name: "rad".to_owned(),
+        base_unit: BaseUnit {
+            rad: 1,
+            factor: 1.0,
+            ..BaseUnit::default()
+        },
+        display_units: vec![DisplayUnit {
+            name: "deg".to_owned(),
+            factor: 57.29577951308232,
+            offset: 0.0,
+        }],
+    };
+    let speed = Unit {
+        name: "m/s".to_owned(),
+        base_unit: BaseUnit {
+            m: 1,
+            s: -1,
+            factor: 1.0,
+            ..BaseUnit::default()
+        },
+        display_units: vec![DisplayUnit {
+            name: "km/h".to_owned(),
+            factor: 3.6,
+            offset: 0.0,
+        }],
+    };
+    let time = Unit {
+        name: "s".to_owned(),
+        base_unit: BaseUnit {
+            s: 1,
+            factor: 1.0,
+            ..BaseUnit::default()
+        },
+        display_units: vec![],
+    };
+    ModelDescription {
+        model_name: "BicycleLPV".to_owned(),
+        description: "Riderless bicycle, LPV in the forward speed".to_owned(),
+        author: "riderless developers".to_owned(),
+        version: "0.1.0".to_owned(),
+        generation_tool: "riderless model-description".to_owned(),
+        co_simulation: CoSimulation {
+            model_identifier: "BicycleLPV".to_owned(),
+            needs_execution_tool: false,
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        },
+        unit_definitions: vec![rad, speed, time],
+        log_categories: vec![
+            LogCategory {
+                name: "logStatusError".to_owned(),
+                description: "Errors".to_owned(),
+            },
+            LogCategory {
+                name: "logEvents".to_owned(),
+                description: String::new(),
+            },
+        ],
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 10.0,
+            step_size: 0.01,
+        }),
+        variables: vec![
+            ScalarVariable::real("time", 0)
+                .causality(Causality::Independent)
+                .unit("s", None),
+            ScalarVariable::real("v", 1)
+                .causality(Causality::Input)
+                .start_real(5.0)
+                .unit("m/s", Some("km/h"))
+                .range(Some(0.0), Some(10.0))
+                .description("forward speed"),
+            ScalarVariable::real("T_delta", 2)
+                .causality(Causality::Input)
+                .start_real(0.0)
+                .description("steer torque"),
+            ScalarVariable::real("phi", 3)
+                .causality(Causality::Output)
+                .unit("rad", Some("deg"))
+                .depends_on(&[]),
+            ScalarVariable::real("phi0", 4)
+                .causality(Causality::Parameter)
+                .variability(Variability::Fixed)
+                .start_real(0.01)
+                .unit("rad", None),
+            ScalarVariable::real("delta", 5)
+                .causality(Causality::Output)
+                .initial(Initial::Exact)
+                .start_real(0.0)
+                .depends_on(&[("x", DependencyKind::Constant)]),
+            ScalarVariable::real("x", 6)
+                .initial(Initial::Exact)
+                .start_real(0.0),
+            ScalarVariable::real("gain2", 7)
+                .causality(Causality::CalculatedParameter)
+                .variability(Variability::Fixed)
+                .depends_on(&[("phi0", DependencyKind::Dependent)]),
+            ScalarVariable::integer("steps", 0)
+                .causality(Causality::Output)
+                .depends_on(&[
+                    ("v", DependencyKind::Dependent),
+                    ("T_delta", DependencyKind::Dependent),
+                ]),
+            ScalarVariable::boolean("saturated", 0)
+                .causality(Causality::Output)
+                .initial(Initial::Approx)
+                .start_boolean(false),
+            ScalarVariable::string("label", 0)
+                .causality(Causality::Parameter)
+                .variability(Variability::Fixed)
+                .start_string("a <b> & \"c\""),
+        ],
+    }
+}
