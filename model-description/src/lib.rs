@@ -1,19 +1,26 @@
 //! Typed FMI 2.0 model description, validated when written, written as XML with a
 //! content-derived GUID.
 //!
-//! NOTE: interface stub; the writer and reader land next.
+//! A model declares its variables once as a [`ModelDescription`]; [`ModelDescription::to_xml`]
+//! checks it against the FMI 2.0 rules, derives `ModelStructure` from it and writes
+//! `modelDescription.xml`; [`ModelDescription::guid`] is a hash of that text, so the FMU
+//! binary and the file agree by construction.
 
+mod guid;
 // The `from_xml` parsers are for the reader, which lands next.
 #[allow(dead_code)]
 mod names;
 mod rules;
+mod structure;
 mod types;
 mod validate;
+mod write;
 
 #[cfg(test)]
 mod fixture;
 
 pub use rules::{initial_rule, InitialRule};
+pub use structure::{ModelStructure, Unknown};
 pub use types::*;
 
 /// Why a model description is not a legal FMI 2.0 description.
@@ -27,17 +34,3 @@ impl std::fmt::Display for DescriptionError {
 }
 
 impl std::error::Error for DescriptionError {}
-
-impl ModelDescription {
-    /// The GUID: a hash of the description's content, so it changes exactly when the interface does.
-    pub fn guid(&self) -> Result<String, DescriptionError> {
-        self.validate()?;
-        Ok("{00000000-0000-0000-0000-000000000000}".to_owned())
-    }
-
-    /// The `modelDescription.xml` text.
-    pub fn to_xml(&self) -> Result<String, DescriptionError> {
-        self.validate()?;
-        Ok(String::new())
-    }
-}
