@@ -4,12 +4,11 @@
 //! A model declares its variables once as a [`ModelDescription`]; [`ModelDescription::to_xml`]
 //! checks it against the FMI 2.0 rules, derives `ModelStructure` from it and writes
 //! `modelDescription.xml`; [`ModelDescription::guid`] is a hash of that text, so the FMU
-//! binary and the file agree by construction.
+//! binary and the file agree by construction. [`parse_xml`] reads the file back for tests.
 
 mod guid;
-// The `from_xml` parsers are for the reader, which lands next.
-#[allow(dead_code)]
 mod names;
+mod read;
 mod rules;
 mod structure;
 mod types;
@@ -19,6 +18,7 @@ mod write;
 #[cfg(test)]
 mod fixture;
 
+pub use read::parse_xml;
 pub use rules::{initial_rule, InitialRule};
 pub use structure::{ModelStructure, Unknown};
 pub use types::*;
