@@ -14,11 +14,17 @@ use crate::{DescriptionError, ModelDescription, ScalarVariable, Unit, Value};
 /// Attributes of one element, in the order they are written.
 type Attributes<'a> = Vec<(&'a str, String)>;
 
-/// `{}` of an `f64` is the shortest text that reads back to the same number, never
-/// uses an exponent and writes integral values as "2": all valid `xs:double`.
+/// The shortest text that reads back to the same `f64`, always a valid `xs:double`:
+/// `{}` ("0.01", integral values as "2") in the everyday range, `{:e}` ("1e-300")
+/// outside it, where `{}` would spell out hundreds of zeros.
 /// Validation keeps NaN and infinities away from here.
 fn real(value: f64) -> String {
-    format!("{value}")
+    let magnitude = value.abs();
+    if magnitude == 0.0 || (1e-6..1e16).contains(&magnitude) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
 }
 
 fn boolean(value: bool) -> String {
@@ -407,8 +413,13 @@ mod tests {
         );
         let xml = xml_of(&md);
         assert!(xml.contains(r#"stepSize="0.01""#));
+        assert_eq!(super::real(2.0), "2");
+        assert_eq!(super::real(-0.0), "-0");
+        assert_eq!(super::real(1e-300), "1e-300");
+        assert_eq!(super::real(-f64::MAX), "-1.7976931348623157e308");
+        assert_eq!(super::real(123456.789), "123456.789");
         assert!(
-            xml.contains(r#"<Real start="0.30000000000000004" min="0.0000001" max="10000000"/>"#)
+            xml.contains(r#"<Real start="0.30000000000000004" min="1e-7" max="10000000"/>"#)
         );
     }
 
