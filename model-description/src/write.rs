@@ -5,7 +5,7 @@
 
 use std::io;
 
-use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, BytesText, Event};
 use quick_xml::Writer;
 
 use crate::structure::Unknown;
@@ -131,9 +131,10 @@ fn write_all<W: io::Write>(
     }
     open(xml, "ModelVariables", &[])?;
     for (index, variable) in (1..).zip(&md.variables) {
-        xml.write_event(Event::Comment(quick_xml::events::BytesText::new(&format!(
-            " Index {index} "
-        ))))?;
+        // ModelStructure refers to variables by position; the comment saves a reader
+        // of the file from counting.
+        let comment = format!(" Index {index} ");
+        xml.write_event(Event::Comment(BytesText::new(&comment)))?;
         write_variable(xml, variable)?;
     }
     close(xml, "ModelVariables")?;
@@ -418,9 +419,7 @@ mod tests {
         assert_eq!(super::real(1e-300), "1e-300");
         assert_eq!(super::real(-f64::MAX), "-1.7976931348623157e308");
         assert_eq!(super::real(123456.789), "123456.789");
-        assert!(
-            xml.contains(r#"<Real start="0.30000000000000004" min="1e-7" max="10000000"/>"#)
-        );
+        assert!(xml.contains(r#"<Real start="0.30000000000000004" min="1e-7" max="10000000"/>"#));
     }
 
     #[test]
