@@ -1,10 +1,26 @@
-//! Typed FMI 2.0 model description, validated when built, written as XML with a
+//! Typed FMI 2.0 model description, validated when written, written as XML with a
 //! content-derived GUID.
 //!
-//! NOTE: interface stub; the writer, validation and reader land next.
+//! A model declares its variables once as a [`ModelDescription`]; [`ModelDescription::to_xml`]
+//! checks it against the FMI 2.0 rules, derives `ModelStructure` from it and writes
+//! `modelDescription.xml`; [`ModelDescription::guid`] is a hash of that text, so the FMU
+//! binary and the file agree by construction. [`parse_xml`] reads the file back for tests.
 
+mod guid;
+mod names;
+mod read;
+mod rules;
+mod structure;
 mod types;
+mod validate;
+mod write;
 
+#[cfg(test)]
+mod fixture;
+
+pub use read::parse_xml;
+pub use rules::{initial_rule, InitialRule};
+pub use structure::{ModelStructure, Unknown};
 pub use types::*;
 
 /// Why a model description is not a legal FMI 2.0 description.
@@ -18,22 +34,3 @@ impl std::fmt::Display for DescriptionError {
 }
 
 impl std::error::Error for DescriptionError {}
-
-impl ModelDescription {
-    /// Checks every rule of the FMI 2.0 schema and standard that the types cannot.
-    pub fn validate(&self) -> Result<(), DescriptionError> {
-        Ok(())
-    }
-
-    /// The GUID: a hash of the description's content, so it changes exactly when the interface does.
-    pub fn guid(&self) -> Result<String, DescriptionError> {
-        self.validate()?;
-        Ok("{00000000-0000-0000-0000-000000000000}".to_owned())
-    }
-
-    /// The `modelDescription.xml` text.
-    pub fn to_xml(&self) -> Result<String, DescriptionError> {
-        self.validate()?;
-        Ok(String::new())
-    }
-}
