@@ -294,7 +294,7 @@ impl ScalarVariable {
 }
 
 /// SI base-unit exponents of a unit plus `factor` and `offset` (FMI 2.0 `BaseUnit`).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct BaseUnit {
     /// Exponent of kilogram.
     pub kg: i32,
@@ -316,6 +316,24 @@ pub struct BaseUnit {
     pub factor: f64,
     /// See `factor`; 0 when omitted.
     pub offset: f64,
+}
+
+impl Default for BaseUnit {
+    /// Dimensionless with the standard's defaults `factor = 1`, `offset = 0`.
+    fn default() -> Self {
+        BaseUnit {
+            kg: 0,
+            m: 0,
+            s: 0,
+            a: 0,
+            k: 0,
+            mol: 0,
+            cd: 0,
+            rad: 0,
+            factor: 1.0,
+            offset: 0.0,
+        }
+    }
 }
 
 /// A display unit of a unit: `value_in_display = factor * value + offset`.

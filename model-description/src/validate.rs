@@ -846,9 +846,9 @@ mod tests {
     #[test]
     fn bad_unit_factors_are_refused() {
         let mut md = example();
-        // BaseUnit::default() has factor 0, an easy mistake to make.
         md.unit_definitions[0].base_unit = BaseUnit {
             rad: 1,
+            factor: 0.0,
             ..BaseUnit::default()
         };
         md.unit_definitions[1].display_units[0].factor = f64::NAN;

@@ -83,10 +83,7 @@ fn units() -> Vec<Unit> {
     let deg = 180.0 / std::f64::consts::PI;
     let unit = |name: &str, base: BaseUnit, display: Option<(&str, f64)>| Unit {
         name: name.to_owned(),
-        base_unit: BaseUnit {
-            factor: 1.0,
-            ..base
-        },
+        base_unit: base,
         display_units: display
             .map(|(n, factor)| DisplayUnit {
                 name: n.to_owned(),

@@ -58,22 +58,6 @@ impl Meta {
     }
 }
 
-/// The standard's default for an omitted `initial` attribute (FMI 2.0 §2.2.7).
-pub fn effective_initial(
-    causality: Causality,
-    variability: Variability,
-    initial: Option<Initial>,
-) -> Option<Initial> {
-    if initial.is_some() {
-        return initial;
-    }
-    match (causality, variability) {
-        (Causality::Input | Causality::Independent, _) => None,
-        (Causality::Parameter, _) | (_, Variability::Constant) => Some(Initial::Exact),
-        _ => Some(Initial::Calculated),
-    }
-}
-
 /// Per-base-type metadata indexed by value reference.
 #[derive(Clone, Debug, Default)]
 pub struct Table {
@@ -102,7 +86,7 @@ impl Table {
                 name: var.name.clone(),
                 causality: var.causality,
                 variability: var.variability,
-                initial: effective_initial(var.causality, var.variability, var.initial),
+                initial: var.effective_initial(),
                 min,
                 max,
             };
@@ -186,11 +170,15 @@ mod tests {
     use super::*;
 
     fn meta(causality: Causality, variability: Variability, initial: Option<Initial>) -> Meta {
+        let mut var = model_description::ScalarVariable::real("x", 0)
+            .causality(causality)
+            .variability(variability);
+        var.initial = initial;
         Meta {
             name: "x".into(),
             causality,
             variability,
-            initial: effective_initial(causality, variability, initial),
+            initial: var.effective_initial(),
             min: None,
             max: None,
         }
