@@ -294,26 +294,20 @@ impl<M: Model> Instance<M> {
         Fmi2Status::Ok
     }
 
-    /// Resolves value references to metadata, refusing any out of range.
-    fn metas<'m>(
-        &self,
-        f: Function,
-        metas: &'m [Meta],
-        vrs: &[u32],
-    ) -> Result<Vec<(usize, &'m Meta)>, Fmi2Status> {
-        vrs.iter()
-            .map(|&vr| match metas.get(vr as usize) {
-                Some(m) => Ok((vr as usize, m)),
-                None => Err(self.refuse(
-                    f,
-                    &format!(
-                        "value reference {vr} does not exist (this FMU has {} of this type: 0..{})",
-                        metas.len(),
-                        metas.len().saturating_sub(1)
-                    ),
-                )),
-            })
-            .collect()
+    /// Refuses the call if any value reference is out of range; checked before
+    /// anything is read or written, without allocating (this is the per-step path).
+    fn check_references(&self, f: Function, metas: &[Meta], vrs: &[u32]) -> Result<(), Fmi2Status> {
+        match vrs.iter().find(|&&vr| vr as usize >= metas.len()) {
+            None => Ok(()),
+            Some(vr) => Err(self.refuse(
+                f,
+                &format!(
+                    "value reference {vr} does not exist (this FMU has {} of this type: 0..{})",
+                    metas.len(),
+                    metas.len().saturating_sub(1)
+                ),
+            )),
+        }
     }
 
     fn get<T: Copy>(
@@ -324,16 +318,14 @@ impl<M: Model> Instance<M> {
         vrs: &[u32],
         out: &mut [T],
     ) -> Fmi2Status {
-        if let Err(s) = self.check(f) {
+        if let Err(s) = self
+            .check(f)
+            .and_then(|()| self.check_references(f, metas, vrs))
+        {
             return s;
         }
-        // Check every reference before writing anything.
-        let resolved = match self.metas(f, metas, vrs) {
-            Ok(r) => r,
-            Err(s) => return s,
-        };
-        for (slot, (vr, _)) in out.iter_mut().zip(resolved) {
-            *slot = store[vr];
+        for (slot, &vr) in out.iter_mut().zip(vrs) {
+            *slot = store[vr as usize];
         }
         Fmi2Status::Ok
     }
@@ -375,18 +367,19 @@ impl<M: Model> Instance<M> {
     pub fn get_string(&mut self, vrs: &[u32]) -> Result<&[CString], Fmi2Status> {
         let f = Function::GetString;
         self.check(f)?;
-        let resolved = self.metas(f, &self.info.table.string, vrs)?;
-        self.string_out = resolved
+        self.check_references(f, &self.info.table.string, vrs)?;
+        self.string_out = vrs
             .iter()
-            .map(|(vr, _)| {
-                CString::new(self.values.string[*vr].replace('\0', "")).unwrap_or_default()
+            .map(|&vr| {
+                // Values never hold NUL (set through C strings), so nothing is lost here.
+                CString::new(self.values.string[vr as usize].as_str()).unwrap_or_default()
             })
             .collect();
         Ok(&self.string_out)
     }
 
-    /// Checks that every `vrs[i]` may be set now, with `check_value` for each value,
-    /// and returns the indices; nothing is written unless all pass.
+    /// Checks that every `vrs[i]` may be set now, with `check_value` for each
+    /// value; the caller writes only when all pass.
     fn settable<T>(
         &self,
         f: Function,
@@ -394,10 +387,11 @@ impl<M: Model> Instance<M> {
         vrs: &[u32],
         values: &[T],
         check_value: impl Fn(&Meta, &T) -> Option<String>,
-    ) -> Result<Vec<usize>, Fmi2Status> {
+    ) -> Result<(), Fmi2Status> {
         self.check(f)?;
-        let resolved = self.metas(f, metas, vrs)?;
-        for ((_, meta), value) in resolved.iter().zip(values) {
+        self.check_references(f, metas, vrs)?;
+        for (&vr, value) in vrs.iter().zip(values) {
+            let meta = &metas[vr as usize];
             if let Some(why) = meta.refuse_set(self.state) {
                 return Err(self.refuse(
                     f,
@@ -413,7 +407,7 @@ impl<M: Model> Instance<M> {
                 return Err(self.refuse(f, &format!("'{}' {why}; the value is not set", meta.name)));
             }
         }
-        Ok(resolved.into_iter().map(|(vr, _)| vr).collect())
+        Ok(())
     }
 
     /// `fmi2SetReal`: refuses non-finite values and values outside `[min, max]`.
@@ -425,9 +419,9 @@ impl<M: Model> Instance<M> {
             range_violation(meta, x)
         };
         match self.settable(Function::SetReal, &self.info.table.real, vrs, values, check) {
-            Ok(idx) => {
-                for (i, x) in idx.into_iter().zip(values) {
-                    self.values.real[i] = *x;
+            Ok(()) => {
+                for (&vr, x) in vrs.iter().zip(values) {
+                    self.values.real[vr as usize] = *x;
                 }
                 Fmi2Status::Ok
             }
@@ -445,9 +439,9 @@ impl<M: Model> Instance<M> {
             values,
             check,
         ) {
-            Ok(idx) => {
-                for (i, x) in idx.into_iter().zip(values) {
-                    self.values.integer[i] = *x;
+            Ok(()) => {
+                for (&vr, x) in vrs.iter().zip(values) {
+                    self.values.integer[vr as usize] = *x;
                 }
                 Fmi2Status::Ok
             }
@@ -464,9 +458,9 @@ impl<M: Model> Instance<M> {
             values,
             |_, _| None,
         ) {
-            Ok(idx) => {
-                for (i, x) in idx.into_iter().zip(values) {
-                    self.values.boolean[i] = *x;
+            Ok(()) => {
+                for (&vr, x) in vrs.iter().zip(values) {
+                    self.values.boolean[vr as usize] = *x;
                 }
                 Fmi2Status::Ok
             }
@@ -485,9 +479,9 @@ impl<M: Model> Instance<M> {
             values,
             check,
         ) {
-            Ok(idx) => {
-                for (i, s) in idx.into_iter().zip(values) {
-                    self.values.string[i] = s.unwrap_or_default().to_owned();
+            Ok(()) => {
+                for (&vr, s) in vrs.iter().zip(values) {
+                    self.values.string[vr as usize] = s.unwrap_or_default().to_owned();
                 }
                 Fmi2Status::Ok
             }
