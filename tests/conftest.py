@@ -55,7 +55,6 @@ def value_refs(model_description) -> dict[str, int]:
     return {v.name: v.valueReference for v in model_description.modelVariables}
 
 
-
 @pytest.fixture
 def new_bicycle(unzipdir, model_description):
     """Factory: `new_bicycle(**kw)` instantiates a Bicycle; all are freed at teardown."""

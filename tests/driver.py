@@ -110,7 +110,7 @@ class Bicycle:
         return self.get(*STATE_NAMES)
 
     def inputs(self) -> dict[str, float]:
-        return dict(zip(INPUT_NAMES, self.get(*INPUT_NAMES)))
+        return dict(zip(INPUT_NAMES, self.get(*INPUT_NAMES), strict=True))
 
     # life cycle
     def initialize(self, start_time: float = 0.0, **start_values: float) -> "Bicycle":
@@ -122,6 +122,12 @@ class Bicycle:
         self.time = start_time
         self.initialized = True
         return self
+
+    def reset(self) -> None:
+        """fmi2Reset: back to *instantiated*, start values restored."""
+        self.fmu.reset()
+        self.time = 0.0
+        self.initialized = False
 
     def step(self, h: float) -> np.ndarray:
         self.fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
@@ -150,7 +156,6 @@ class Bicycle:
         finally:
             self.fmu.freeInstance()
             self.fmu = None
-
 
 
 def run_fresh(unzipdir, model_description, segments, **start_values) -> np.ndarray:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import fmpy
 import pytest
+from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 from lxml import etree
 
@@ -75,16 +76,18 @@ C_RUNTIME = ("linux-vdso.so", "libc.so", "libm.so", "libgcc_s.so", "ld-linux")
 
 FMI2_XSD = Path(fmpy.__file__).parent / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
 
+ANY = object()  # the contract leaves this attribute free
 # name -> (causality, variability, initial, start, unit, displayUnit), from the interface contract
 CONTRACT_VARIABLES = {
-    "T_delta": ("input", "continuous", None, 0.0, "N.m", None),
-    "T_phi": ("input", "continuous", None, 0.0, "N.m", None),
-    "v": ("input", "continuous", None, 2.0, "m/s", None),
+    "T_delta": ("input", "continuous", None, 0.0, "N.m", ANY),
+    "T_phi": ("input", "continuous", None, 0.0, "N.m", ANY),
+    "v": ("input", "continuous", None, 2.0, "m/s", ANY),
     "phi": ("output", "continuous", "exact", 0.0, "rad", "deg"),
     "delta": ("output", "continuous", "exact", 0.0, "rad", "deg"),
-    "phi_dot": ("output", "continuous", "exact", 0.0, "rad/s", None),
-    "delta_dot": ("output", "continuous", "exact", 0.0, "rad/s", None),
+    "phi_dot": ("output", "continuous", "exact", 0.0, "rad/s", ANY),
+    "delta_dot": ("output", "continuous", "exact", 0.0, "rad/s", ANY),
 }
+DEGREES_PER_RADIAN = 57.29577951308232  # 180/pi to double precision
 
 
 def test_fmpy_validation_finds_no_problem(fmu_path):
@@ -119,7 +122,12 @@ def test_fmutool_check_reports_compliant(fmu_path):
 def test_archive_paths_are_relative_and_portable(fmu_path):
     with zipfile.ZipFile(fmu_path) as archive:
         names = [info.orig_filename for info in archive.infolist()]
-    bad = [n for n in names if n.startswith(("/", "./")) or "\\" in n or re.match(r"^[A-Za-z]:", n) or ".." in n.split("/")]
+
+    def portable(name: str) -> bool:
+        absolute = name.startswith("/") or re.match(r"^[A-Za-z]:", name)
+        return not (absolute or name.startswith("./") or "\\" in name or ".." in name.split("/"))
+
+    bad = [n for n in names if not portable(n)]
     assert bad == [], f"non-portable paths: {bad}"
 
 
@@ -169,6 +177,20 @@ def test_library_links_only_the_c_runtime(shared_library):
     assert "not found" not in out
 
 
+def test_types_platform_and_version(unzipdir, model_description):
+    slave = FMU2Slave(
+        guid=model_description.guid,
+        unzipDirectory=str(unzipdir),
+        modelIdentifier=model_description.coSimulation.modelIdentifier,
+        instanceName="version-check",
+    )
+    try:
+        assert slave.getTypesPlatform() == "default"
+        assert slave.getVersion() == "2.0"
+    finally:
+        slave.freeLibrary()
+
+
 # --------------------------------------------------------------------------- the interface contract
 
 
@@ -194,20 +216,25 @@ def test_variable_matches_contract(scalar_variables, name):
     assert attributes.get("initial") == initial  # inputs must have no initial attribute at all
     assert "start" in real and float(real["start"]) == start
     assert real.get("unit") == unit
-    assert real.get("displayUnit") == display_unit
+    if display_unit is not ANY:
+        assert real.get("displayUnit") == display_unit
 
 
 def test_no_variables_beyond_contract(model_description):
     assert sorted(v.name for v in model_description.modelVariables) == sorted(CONTRACT_VARIABLES)
 
 
-def test_units_are_declared(model_description):
-    declared = {u.name: u for u in model_description.unitDefinitions}
-    for unit in {c[4] for c in CONTRACT_VARIABLES.values()}:
-        assert unit in declared, f"unit {unit} used but not in UnitDefinitions"
-    deg = [d for d in declared["rad"].displayUnits if d.name == "deg"]
-    # 180/pi to double precision: a display unit off by more than rounding is a typo.
-    assert deg and abs(deg[0].factor - 57.29577951308232) < 1e-12
+def test_units_and_display_units_are_declared(model_description):
+    declared = {u.name: {d.name: d for d in u.displayUnits} for u in model_description.unitDefinitions}
+    for var in model_description.modelVariables:
+        assert var.unit in declared, f"{var.name}: unit {var.unit} is not in UnitDefinitions"
+        if var.displayUnit is not None:
+            display = declared[var.unit].get(var.displayUnit)
+            assert display is not None, f"{var.name}: displayUnit {var.displayUnit} is not declared under {var.unit}"
+            if display.name.startswith("deg"):
+                # A degree display unit off by more than rounding of 180/pi is a typo.
+                assert abs(display.factor - DEGREES_PER_RADIAN) < 1e-12
+                assert display.offset == 0.0
 
 
 def test_co_simulation_capabilities(model_description):

@@ -20,8 +20,7 @@ H = 0.01
 START_PHI = math.radians(1.0)
 # Every input changes during the run; v changes at every step (the FMU re-discretizes each time).
 SEGMENTS = [
-    Segment(h=H, v=2.5 + 0.01 * k, T_phi=0.2 if k < 100 else 0.0, T_delta=0.03 if k >= 150 else 0.0)
-    for k in range(250)
+    Segment(h=H, v=2.5 + 0.01 * k, T_phi=0.2 if k < 100 else 0.0, T_delta=0.03 if k >= 150 else 0.0) for k in range(250)
 ]
 IMPORTER_TOLERANCE = 1e-12
 INPUTS = ("v", "T_phi", "T_delta")

@@ -42,11 +42,13 @@ def held_inputs(t: float) -> dict[str, float]:
 
 def input_table() -> np.ndarray:
     """The signal table given to fmpy: breakpoints, with jumps as repeated times."""
-    times = [0.0, ROLL_PULSE[0], ROLL_PULSE[0], ROLL_PULSE[1], ROLL_PULSE[1], STEER_RAMP[0], STEER_RAMP[1], STEER_RAMP[1], STOP_TIME]
+    pulse_on, pulse_off, _ = ROLL_PULSE
+    ramp_on, ramp_off, _ = STEER_RAMP
+    times = [0.0, pulse_on, pulse_on, pulse_off, pulse_off, ramp_on, ramp_off, ramp_off, STOP_TIME]
     pulse = [0.0, 0.0, ROLL_PULSE[2], ROLL_PULSE[2], 0.0, 0.0, 0.0, 0.0, 0.0]
     ramp = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, STEER_RAMP[2], 0.0, 0.0]
     dtype = [("time", np.double), ("v", np.double), ("T_phi", np.double), ("T_delta", np.double)]
-    return np.array([(t, speed(t), p, r) for t, p, r in zip(times, pulse, ramp)], dtype=dtype)
+    return np.array([(t, speed(t), p, r) for t, p, r in zip(times, pulse, ramp, strict=True)], dtype=dtype)
 
 
 def run_with_inputs(fmu_path):
@@ -72,7 +74,7 @@ def test_simulate_fmu_with_time_varying_speed_and_torques(fmu_path):
     assert len(np.unique(np.round(np.diff(times), 12))) > 1, "the step size never varied"
 
     held = [held_inputs(t) for t in times[:-1]]
-    segments = [Segment(h=t1 - t0, **u) for t0, t1, u in zip(times[:-1], times[1:], held)]
+    segments = [Segment(h=t1 - t0, **u) for t0, t1, u in zip(times[:-1], times[1:], held, strict=True)]
 
     # What the FMU received: its inputs read back after each step equal the held values.
     # fmpy's interpolation weights round differently from our formula: ~1e-16 * 5 m/s, so 1e-12.
@@ -98,7 +100,7 @@ def test_inputs_change_the_trajectory(fmu_path):
     result = run_with_inputs(fmu_path)
     times = result["time"]
     unforced = simulate_expm(
-        [math.radians(1.0), 0, 0, 0], [Segment(h=t1 - t0, v=2.0) for t0, t1 in zip(times[:-1], times[1:])]
+        [math.radians(1.0), 0, 0, 0], [Segment(h=t1 - t0, v=2.0) for t0, t1 in zip(times[:-1], times[1:], strict=True)]
     )
     end_state = np.array([result[name][-1] for name in STATE_NAMES])
     assert np.max(np.abs(end_state - unforced[-1])) > 1e-3

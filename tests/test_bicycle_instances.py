@@ -23,7 +23,7 @@ def test_interleaved_instances_equal_their_single_instance_runs(new_bicycle, unz
     a = new_bicycle().initialize(**RIDER_A)
     b = new_bicycle().initialize(**RIDER_B)
     states_a, states_b = [a.state()], [b.state()]
-    for seg_a, seg_b in zip(SEGMENTS_A, SEGMENTS_B):
+    for seg_a, seg_b in zip(SEGMENTS_A, SEGMENTS_B, strict=True):
         a.set(v=seg_a.v, T_delta=seg_a.T_delta, T_phi=seg_a.T_phi)
         b.set(v=seg_b.v, T_delta=seg_b.T_delta, T_phi=seg_b.T_phi)
         states_a.append(a.step(seg_a.h))
@@ -47,3 +47,20 @@ def test_freeing_one_instance_leaves_the_other_running(new_bicycle, unzipdir, mo
     b.close()
     rest = a.run(SEGMENTS_A[10:])
     assert np.array_equal(rest, run_fresh(unzipdir, model_description, SEGMENTS_A, **RIDER_A)[10:])
+
+
+def test_resource_location_with_spaces(fmu_path, model_description, tmp_path):
+    # fmpy passes the resources folder as a percent-encoded file: URI ("%20" for a space).
+    from fmpy import extract
+
+    from driver import Bicycle
+
+    unzipped = extract(str(fmu_path), unzipdir=str(tmp_path / "a folder with spaces"))
+    bike = Bicycle(unzipped, model_description)
+    try:
+        bike.initialize(**RIDER_A)
+        assert np.array_equal(
+            bike.run(SEGMENTS_A[:10]), run_fresh(unzipped, model_description, SEGMENTS_A[:10], **RIDER_A)
+        )
+    finally:
+        bike.close()

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from reference import (
+    Segment,
     a_matrix,
     b_matrix,
     constant_segments,
@@ -15,7 +16,6 @@ from reference import (
     initial_state,
     inverse_mass_11,
     max_real_eigenvalue,
-    Segment,
     simulate_expm,
     simulate_ode,
 )

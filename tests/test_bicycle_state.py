@@ -70,6 +70,19 @@ def test_run_resumed_from_serialized_state_equals_uninterrupted_run(new_bicycle,
     assert np.array_equal(fresh.run(SEGMENTS[SPLIT:]), uninterrupted[SPLIT:])
 
 
+def test_reset_returns_to_start_values(new_bicycle, unzipdir, model_description):
+    bike = new_bicycle().initialize(**START)
+    bike.run(SEGMENTS[:50])
+    bike.reset()
+    # fmi2GetReal is not allowed in *instantiated* (FMI 2.0 state table): look after initialization.
+    bike.initialize()
+    assert bike.state().tolist() == [0.0, 0.0, 0.0, 0.0]
+    assert bike.inputs() == {"T_delta": 0.0, "T_phi": 0.0, "v": 2.0}
+    bike.reset()
+    bike.initialize(**START)
+    assert np.array_equal(bike.run(SEGMENTS), run_fresh(unzipdir, model_description, SEGMENTS, **START))
+
+
 def serialized_state(bike) -> bytes:
     state = bike.fmu.getFMUstate()
     try:
@@ -101,4 +114,3 @@ def test_bad_serialized_buffer_is_refused(new_bicycle, unzipdir, model_descripti
     assert np.array_equal(bike.state(), before)
     expected = run_fresh(unzipdir, model_description, SEGMENTS[:20], **START)
     assert np.array_equal(bike.run(SEGMENTS[10:20]), expected[10:])
-
