@@ -763,9 +763,6 @@ pub unsafe fn get_status<M: Model, T>(
     }
 }
 
-/// The empty string returned by `fmi2GetStringStatus` (never used: always discarded).
-pub const EMPTY: &CStr = c"";
-
 /// Ignored pointer type of Model Exchange's `fmi2EventInfo`.
 pub type EventInfo = c_void;
 

@@ -129,16 +129,6 @@ impl Logger {
         }
     }
 
-    /// A logger that drops every message, for tests and benchmarks.
-    pub fn silent() -> Logger {
-        Logger::new(None, CString::default(), false)
-    }
-
-    /// The instance name the importer gave.
-    pub fn instance_name(&self) -> &str {
-        self.instance_name.to_str().unwrap_or("?")
-    }
-
     /// Whether messages of `category` reach the importer: check before formatting.
     #[inline]
     pub fn enabled(&self, category: Category) -> bool {
