@@ -1,0 +1,221 @@
+//! The `synth` command line: flags, the run, and what it prints.
+
+use crate::error::SynthError;
+use crate::settings::{Objective, Settings};
+use crate::solve::{self, SolveOptions};
+use crate::{lmi, verify};
+use std::path::PathBuf;
+
+/// What the command line asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Command {
+    /// The synthesis inputs.
+    pub settings: Settings,
+    /// Where the schedule goes.
+    pub out: PathBuf,
+    /// Where to write the scaled problem data for the CVXPY reference, if anywhere.
+    pub problem_out: Option<PathBuf>,
+    /// Hide Clarabel's iteration log.
+    pub quiet: bool,
+    /// Print the usage and stop.
+    pub help: bool,
+}
+
+/// Default output file of `synth` with no arguments.
+pub const DEFAULT_OUT: &str = "schedule.json";
+
+/// The usage text.
+pub fn usage() -> String {
+    let d = Settings::default();
+    format!(
+        "synth: LPV gain schedule for the riderless bicycle from the LMIs (9)-(11)\n\n\
+         usage: synth [options]\n\
+         \x20 --gamma X          upper speed gamma, m/s (default {})\n\
+         \x20 --v-min X          lower speed v_min, m/s (default {})\n\
+         \x20 --grid N           grid intervals N, h = (gamma - v_min)/N (default: h = 0.05 m/s)\n\
+         \x20 --rho X            bound on |dv/dt|, m/s^2 (default {})\n\
+         \x20 --zeta X           minimum damping ratio in (0, 1) (default {})\n\
+         \x20 --omega-n X        natural-frequency bound, rad/s; r = omega_n / sin(acos zeta) (default {})\n\
+         \x20 --objective NAME   actuator-bound (default) or feasibility\n\
+         \x20 --decay-rate X     decay-rate margin alpha in (9), 1/s (default {})\n\
+         \x20 --allow-uncontrollable  synthesize even if the range contains a (nearly) uncontrollable speed\n\
+         \x20 --out FILE         schedule JSON (default {DEFAULT_OUT})\n\
+         \x20 --problem-out FILE also write the scaled LMI data for bench/cvxpy_reference.py\n\
+         \x20 --quiet            hide the solver's iteration log\n\
+         \x20 --help             this text\n",
+        d.gamma, d.v_min, d.rho, d.zeta, d.omega_n, d.decay_rate
+    )
+}
+
+fn number(flag: &str, value: &str) -> Result<f64, SynthError> {
+    value
+        .parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| SynthError::InvalidSetting {
+            flag: flag.to_string(),
+            value: value.to_string(),
+            why: "is not a finite number".to_string(),
+        })
+}
+
+/// Read the flags (without the program name).
+pub fn parse(args: &[String]) -> Result<Command, SynthError> {
+    let mut settings = Settings::default();
+    let mut grid: Option<usize> = None;
+    let mut out = PathBuf::from(DEFAULT_OUT);
+    let mut problem_out = None;
+    let (mut quiet, mut help) = (false, false);
+    let mut it = args.iter();
+    while let Some(flag) = it.next() {
+        let mut value = || {
+            it.next()
+                .cloned()
+                .ok_or_else(|| SynthError::Usage(format!("{flag} needs a value (see --help)")))
+        };
+        match flag.as_str() {
+            "--gamma" => settings.gamma = number(flag, &value()?)?,
+            "--v-min" => settings.v_min = number(flag, &value()?)?,
+            "--rho" => settings.rho = number(flag, &value()?)?,
+            "--zeta" => settings.zeta = number(flag, &value()?)?,
+            "--omega-n" => settings.omega_n = number(flag, &value()?)?,
+            "--decay-rate" => settings.decay_rate = number(flag, &value()?)?,
+            "--grid" => {
+                let v = value()?;
+                let n = v.parse::<usize>().map_err(|_| SynthError::InvalidSetting {
+                    flag: flag.clone(),
+                    value: v.clone(),
+                    why: "is not a whole number of intervals".to_string(),
+                })?;
+                grid = Some(n);
+            }
+            "--objective" => {
+                let v = value()?;
+                settings.objective =
+                    Objective::from_name(&v).ok_or_else(|| SynthError::InvalidSetting {
+                        flag: flag.clone(),
+                        value: v.clone(),
+                        why: "must be actuator-bound or feasibility".to_string(),
+                    })?;
+            }
+            "--out" => out = PathBuf::from(value()?),
+            "--problem-out" => problem_out = Some(PathBuf::from(value()?)),
+            "--allow-uncontrollable" => settings.allow_uncontrollable = true,
+            "--quiet" => quiet = true,
+            "--help" | "-h" => help = true,
+            other => {
+                return Err(SynthError::Usage(format!(
+                    "unknown argument {other:?} (see --help)"
+                )))
+            }
+        }
+    }
+    settings.intervals = grid
+        .unwrap_or_else(|| Settings::intervals_for_default_spacing(settings.v_min, settings.gamma));
+    settings.validate()?;
+    Ok(Command {
+        settings,
+        out,
+        problem_out,
+        quiet,
+        help,
+    })
+}
+
+/// The scaled LMI data at every grid point, for the CVXPY reference (JSON).
+pub fn problem_json(settings: &Settings) -> String {
+    let v = crate::grid::speeds(settings.v_min, settings.gamma, settings.intervals);
+    let a: Vec<Vec<Vec<f64>>> = v
+        .iter()
+        .map(|&vj| {
+            let m = lmi::scaled_a(settings, vj);
+            (0..4)
+                .map(|i| (0..4).map(|j| m[(i, j)]).collect())
+                .collect()
+        })
+        .collect();
+    let b: Vec<f64> = lmi::scaled_b(settings).iter().copied().collect();
+    let doc = serde_json::json!({
+        "v": v,
+        "A_hat": a,
+        "B_hat": b,
+        "rho": settings.rho,
+        "theta": settings.theta(),
+        "r": settings.r(),
+        "lmi_margin": settings.lmi_margin,
+        "decay_rate": settings.decay_rate,
+        "objective": settings.objective.name(),
+        "regularization": settings.regularization,
+        "tol_gap_abs": 1e-8,
+        "tol_gap_rel": 1e-8,
+        "tol_feas": 1e-8,
+        "max_iter": 200,
+    });
+    doc.to_string()
+}
+
+fn write(path: &PathBuf, text: &str) -> Result<(), SynthError> {
+    std::fs::write(path, text)
+        .map_err(|e| SynthError::Io(format!("cannot write {}: {e}", path.display())))
+}
+
+/// Run the command; every line of the report goes to standard error, Clarabel's log to standard output.
+pub fn run(cmd: &Command) -> Result<(), SynthError> {
+    if cmd.help {
+        print!("{}", usage());
+        return Ok(());
+    }
+    let s = &cmd.settings;
+    if let Some(path) = &cmd.problem_out {
+        write(path, &problem_json(s))?;
+    }
+    eprintln!(
+        "synth: v in [{}, {}] m/s, N = {} (h = {:.4} m/s), rho = {} m/s², zeta = {} (theta = {:.4} rad), \
+         omega_n = {} rad/s (r = {:.4} rad/s), objective {}",
+        s.v_min,
+        s.gamma,
+        s.intervals,
+        s.h(),
+        s.rho,
+        s.zeta,
+        s.theta(),
+        s.omega_n,
+        s.r(),
+        s.objective.name()
+    );
+    let (mut schedule, pbh) = solve::solve(
+        s,
+        &SolveOptions {
+            verbose: !cmd.quiet,
+        },
+    )?;
+    if pbh.distance < s.controllability_tol {
+        eprintln!(
+            "synth: warning: v = {:.4} m/s is (nearly) uncontrollable (PBH distance {:.3e}, mode {:.4}); \
+             synthesizing anyway because of --allow-uncontrollable",
+            pbh.v, pbh.distance, pbh.lambda
+        );
+    } else {
+        eprintln!(
+            "synth: least controllable speed {:.4} m/s (PBH distance {:.4})",
+            pbh.v, pbh.distance
+        );
+    }
+    let r = &schedule.solver;
+    eprintln!(
+        "synth: clarabel {} in {} iterations, build {:.3} s, solve {:.3} s; residuals primal {:.2e}, dual {:.2e}, \
+         relative gap {:.2e}; objective {:.6}; {} variables, {} rows",
+        r.status, r.iterations, r.build_time, r.solve_time, r.res_primal, r.res_dual, r.gap_rel, r.objective,
+        r.variables, r.rows
+    );
+    let ver = verify::margins(&schedule, s)?;
+    eprint!("{}", ver.report());
+    let failures = ver.failures();
+    if !failures.is_empty() {
+        return Err(SynthError::VerificationFailed { failures });
+    }
+    schedule.verification = Some(ver);
+    write(&cmd.out, &schedule.to_json())?;
+    eprintln!("synth: verified schedule written to {}", cmd.out.display());
+    Ok(())
+}

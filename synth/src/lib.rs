@@ -1,0 +1,31 @@
+//! LMI synthesis of the riderless bicycle's LPV state feedback `u = K(v) x`.
+//!
+//! The paper's LMIs (9)–(11) are posed on a speed grid, solved with Clarabel,
+//! and the resulting `Y(v)`, `K_bar(v)` are verified independently of the solver
+//! on a finer grid before they are exported as a [`Schedule`].
+//!
+//! ```no_run
+//! let settings = synth::Settings::default();
+//! let synthesis = synth::synthesize(&settings)?;
+//! let verification = synth::verify(&synthesis.schedule, &settings)?;
+//! println!("worst decay margin {:.4} 1/s", verification.lyapunov_plus_rho.margin);
+//! let json = synthesis.schedule.to_json();
+//! # Ok::<(), synth::SynthError>(())
+//! ```
+
+pub mod cli;
+pub mod controllability;
+pub mod error;
+pub mod grid;
+pub mod lmi;
+pub mod psd;
+pub mod schedule;
+pub mod settings;
+pub mod solve;
+pub mod verify;
+
+pub use error::SynthError;
+pub use schedule::Schedule;
+pub use settings::{Objective, Settings};
+pub use solve::{synthesize, synthesize_with, SolveOptions, SolverReport, Synthesis};
+pub use verify::{verify, Verification};
