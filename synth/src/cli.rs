@@ -38,12 +38,15 @@ pub fn usage() -> String {
          \x20 --omega-n X        natural-frequency bound, rad/s; r = omega_n / sin(acos zeta) (default {})\n\
          \x20 --objective NAME   actuator-bound (default) or feasibility\n\
          \x20 --decay-rate X     decay-rate margin alpha in (9), 1/s (default {})\n\
+         \x20 --lmi-margin X     margin epsilon of every strict LMI, scaled coordinates (default {})\n\
+         \x20 --regularization X weight of mean(mu_j + trace Y_j) next to the worst bound (default {})\n\
+         \x20 --state-scale A,B,C,D  magnitudes of phi, delta (rad), phi_dot, delta_dot (rad/s) (default {:?})\n\
          \x20 --allow-uncontrollable  synthesize even if the range contains a (nearly) uncontrollable speed\n\
          \x20 --out FILE         schedule JSON (default {DEFAULT_OUT})\n\
          \x20 --problem-out FILE also write the scaled LMI data for bench/cvxpy_reference.py\n\
          \x20 --quiet            hide the solver's iteration log\n\
          \x20 --help             this text\n",
-        d.gamma, d.v_min, d.rho, d.zeta, d.omega_n, d.decay_rate
+        d.gamma, d.v_min, d.rho, d.zeta, d.omega_n, d.decay_rate, d.lmi_margin, d.regularization, d.state_scale
     )
 }
 
@@ -80,6 +83,23 @@ pub fn parse(args: &[String]) -> Result<Command, SynthError> {
             "--zeta" => settings.zeta = number(flag, &value()?)?,
             "--omega-n" => settings.omega_n = number(flag, &value()?)?,
             "--decay-rate" => settings.decay_rate = number(flag, &value()?)?,
+            "--lmi-margin" => settings.lmi_margin = number(flag, &value()?)?,
+            "--regularization" => settings.regularization = number(flag, &value()?)?,
+            "--state-scale" => {
+                let v = value()?;
+                let parts: Vec<&str> = v.split(',').collect();
+                if parts.len() != 4 {
+                    return Err(SynthError::InvalidSetting {
+                        flag: flag.clone(),
+                        value: v.clone(),
+                        why: "needs 4 comma-separated magnitudes phi,delta,phi_dot,delta_dot"
+                            .to_string(),
+                    });
+                }
+                for (i, p) in parts.iter().enumerate() {
+                    settings.state_scale[i] = number(flag, p)?;
+                }
+            }
             "--grid" => {
                 let v = value()?;
                 let n = v.parse::<usize>().map_err(|_| SynthError::InvalidSetting {

@@ -319,8 +319,6 @@ pub struct Layout {
     pub points: usize,
     /// Variables per grid point: 10 for `Ŷ_j`, 4 for `K̂_bar_j`, and 1 for `mu_j` if used.
     pub per_point: usize,
-    /// Index of the global bound `t ≥ mu_j`, if the objective uses one.
-    pub t: Option<usize>,
 }
 
 impl Layout {
@@ -341,7 +339,7 @@ impl Layout {
 
     /// Total number of variables.
     pub fn n_vars(&self) -> usize {
-        self.points * self.per_point + usize::from(self.t.is_some())
+        self.points * self.per_point
     }
 }
 
@@ -371,7 +369,6 @@ pub fn build(settings: &Settings, v: &[f64]) -> (ConeProgram, Layout) {
     let layout = Layout {
         points: n_points,
         per_point: if with_bound { 15 } else { 14 },
-        t: with_bound.then_some(n_points * 15),
     };
     let mut program = ConeProgram::new(layout.n_vars());
     let eps = settings.lmi_margin;
@@ -438,20 +435,19 @@ pub fn build(settings: &Settings, v: &[f64]) -> (ConeProgram, Layout) {
             }
         }
     }
-    // The max alone leaves every grid point below the max free (a non-unique optimum);
-    // a small average of mu_j and trace Ŷ_j picks one point of that set.
-    if let Some(t) = layout.t {
+    if with_bound {
+        // The mean over the grid (a uniform weight per speed, i.e. the integral over
+        // [v_min, gamma] up to h) of the bound mu_j, plus a small multiple of the mean
+        // trace Ŷ_j that keeps the ellipsoids from growing where mu_j does not care.
+        let w = 1.0 / n_points as f64;
         for j in 0..n_points {
             if let Some(mu) = layout.mu(j) {
-                program.nonnegative(&Affine::variable(t).add(&Affine::variable(mu).scale(-1.0)));
-                program.q[mu] += settings.regularization / n_points as f64;
+                program.q[mu] += w;
             }
             for i in 0..4 {
-                program.q[layout.y(j) + psd::index(i, i)] +=
-                    settings.regularization / n_points as f64;
+                program.q[layout.y(j) + psd::index(i, i)] += settings.regularization * w;
             }
         }
-        program.q[t] = 1.0;
     }
     (program, layout)
 }
@@ -474,8 +470,8 @@ mod tests {
         let s = Settings::default();
         let (p1, _) = build(&s, &crate::grid::speeds(1.0, 5.0, 10));
         let (p2, _) = build(&s, &crate::grid::speeds(1.0, 5.0, 20));
-        // Per point: 10 + 36 + 36 + 15 rows, per segment 4 × 10, plus one t ≥ mu_j row.
-        let per_point = 10 + 36 + 36 + 15 + 1;
+        // Per point: 10 + 36 + 36 + 15 rows, per segment 4 × 10.
+        let per_point = 10 + 36 + 36 + 15;
         assert_eq!(p2.n_rows() - p1.n_rows(), 10 * (per_point + 40));
     }
 }

@@ -300,6 +300,10 @@ impl Verification {
         }
         m.insert("points".into(), json!(self.points));
         m.insert("max_abs_K".into(), json!(self.max_abs_k));
+        m.insert(
+            "max_box_torque".into(),
+            json!({ "value": self.max_box_torque.margin, "v": self.max_box_torque.v }),
+        );
         Value::Object(m)
     }
 
@@ -328,6 +332,20 @@ impl Verification {
             lyapunov_minus_rho: c("lyapunov_minus_rho")?,
             points: val.get("points").and_then(Value::as_u64).unwrap_or(0) as usize,
             max_abs_k: [max[0], max[1], max[2], max[3]],
+            max_box_torque: {
+                let b = val.get("max_box_torque").ok_or_else(|| {
+                    SynthError::Schedule("verification.max_box_torque missing".into())
+                })?;
+                let get = |k: &str| {
+                    b.get(k).and_then(Value::as_f64).ok_or_else(|| {
+                        SynthError::Schedule(format!("verification.max_box_torque.{k} missing"))
+                    })
+                };
+                Check {
+                    margin: get("value")?,
+                    v: get("v")?,
+                }
+            },
         })
     }
 }
@@ -383,6 +401,10 @@ mod tests {
                 },
                 points: 41,
                 max_abs_k: [1.0, 2.0, 3.0, 4.0 / 3.0],
+                max_box_torque: Check {
+                    margin: 1.25,
+                    v: 1.0,
+                },
             }),
         }
     }

@@ -7,8 +7,9 @@ use crate::error::SynthError;
 pub enum Objective {
     /// No objective: any feasible point (gains are then arbitrary, often huge).
     Feasibility,
-    /// Minimize the worst bound over the grid on `|T_delta| / u_max` over the
-    /// ellipsoid `x' Y⁻¹ x ≤ 1` (which contains the box of physical magnitudes).
+    /// Minimize the mean over the grid of `mu_j ≥ K_bar_j Y_j⁻¹ K_bar_j' / u_max²`,
+    /// the bound on `(T_delta / u_max)²` over the ellipsoid `x' Y_j⁻¹ x ≤ 1`, which
+    /// contains the ball of physical magnitudes (`Y_j ⪰ S²`).
     ActuatorBound,
 }
 
@@ -52,8 +53,8 @@ pub struct Settings {
     pub lmi_margin: f64,
     /// Decay-rate margin `alpha` (1/s) added to (9): `... + 2 alpha Y ⪯ -epsilon I`.
     pub decay_rate: f64,
-    /// Weight of the average of `mu_j + trace Ŷ_j` added to the worst bound `t`
-    /// in the actuator-bound objective (picks one point of the optimal face).
+    /// Weight of the mean of `trace Ŷ_j` next to the mean of `mu_j` in the
+    /// actuator-bound objective (keeps the optimum unique and the ellipsoids bounded).
     pub regularization: f64,
     /// Physical magnitudes of `[phi, delta, phi_dot, delta_dot]` (rad, rad, rad/s, rad/s)
     /// that scale the states; the normalization is `S⁻¹ Y S⁻¹ ⪰ I`.
@@ -162,7 +163,7 @@ impl Settings {
             );
         }
         if !finite(self.lmi_margin) || self.lmi_margin < 0.0 {
-            return bad("lmi_margin", self.lmi_margin.to_string(), "must be ≥ 0");
+            return bad("--lmi-margin", self.lmi_margin.to_string(), "must be ≥ 0");
         }
         if !finite(self.decay_rate) || self.decay_rate < 0.0 {
             return bad(

@@ -105,7 +105,7 @@ pub fn solve(settings: &Settings, options: &SolveOptions) -> Result<(Schedule, P
                 status: report.status,
                 iterations: report.iterations,
                 hint: format!(
-                    "no Y_j ⪰ I, K_bar_j put every closed-loop pole in the region (zeta = {}, r = {:.3} rad/s, \
+                    "no Y_j ⪰ S², K_bar_j put every closed-loop pole in the region (zeta = {}, r = {:.3} rad/s, \
                      omega_n = {} rad/s) with the rate bound rho = {} m/s² on [{}, {}] m/s; \
                      relax omega_n or zeta, lower rho, or shrink the range",
                     settings.zeta,

@@ -58,6 +58,9 @@ pub struct Verification {
     pub points: usize,
     /// Largest `|K_i(v)|` over the check grid, per state.
     pub max_abs_k: [f64; 4],
+    /// Largest `Σ_i |K_i(v)| s_i` (N·m): the worst `|T_delta|` over the box of physical
+    /// magnitudes `|x_i| ≤ s_i`, and the speed where it occurs.
+    pub max_box_torque: Check,
 }
 
 impl Verification {
@@ -108,6 +111,10 @@ impl Verification {
                 c.margin, c.v
             ));
         }
+        out.push_str(&format!(
+            "  max |T_delta| over the box |x_i| <= state_scale: {:.3} N·m at v = {:.4} m/s\n",
+            self.max_box_torque.margin, self.max_box_torque.v
+        ));
         let k = self.max_abs_k;
         out.push_str(&format!(
             "  max |K|: phi {:.3} N·m/rad, delta {:.3} N·m/rad, phi_dot {:.3} N·m·s/rad, delta_dot {:.3} N·m·s/rad\n",
@@ -161,6 +168,10 @@ pub fn margins(schedule: &Schedule, settings: &Settings) -> Result<Verification,
         lyapunov_minus_rho: Check::new(),
         points: 0,
         max_abs_k: [0.0; 4],
+        max_box_torque: Check {
+            margin: 0.0,
+            v: f64::NAN,
+        },
     };
     for j in 0..n - 1 {
         let h = schedule.v[j + 1] - schedule.v[j];
@@ -189,6 +200,17 @@ pub fn margins(schedule: &Schedule, settings: &Settings) -> Result<Verification,
             let gain = chol.solve(&k_bar.transpose()).transpose();
             for (i, g) in gain.iter().enumerate() {
                 ver.max_abs_k[i] = ver.max_abs_k[i].max(g.abs());
+            }
+            let box_torque: f64 = gain
+                .iter()
+                .zip(settings.state_scale)
+                .map(|(g, s)| g.abs() * s)
+                .sum();
+            if box_torque > ver.max_box_torque.margin || box_torque.is_nan() {
+                ver.max_box_torque = Check {
+                    margin: box_torque,
+                    v,
+                };
             }
             let a = bicycle::plant::a_matrix(v);
             let a_cl = a + b * gain;

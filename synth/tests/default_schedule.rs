@@ -34,16 +34,16 @@ fn default_synthesis_passes_verification_and_matches_the_committed_file() {
     );
     assert_eq!(committed.v, fresh.schedule.v);
     synth::verify(&committed, &settings).expect("the committed schedule verifies");
-    // The optimum is made unique by a regularization of weight 1e-3 relative to the
-    // objective, and Clarabel stops at a relative gap of 1e-8: the solution can then
-    // drift along the flat directions by about sqrt(1e-8 / 1e-3) = 3e-3 relative, and
-    // does (debug and release builds differ by 4e-3 at v = 1.1 m/s). 2e-2 of the
-    // largest gain at each speed allows that on any machine and still catches any
-    // change of the problem, which moves gains by tens of percent.
+    // Clarabel stops at a relative gap of 1e-8 and the regularized optimum is unique;
+    // debug and release builds here agree bit for bit. Another OpenBLAS build sums
+    // in another order, a rounding-level change the interior-point path can amplify
+    // by the conditioning of Y (up to ~1e3). 1e-3 of the largest gain at each speed
+    // is far below anything the closed loop notices and far above those effects,
+    // while any change of the problem or of the defaults moves gains by percents.
     for (j, (a, b)) in committed.k.iter().zip(&fresh.schedule.k).enumerate() {
         let scale = a.abs().max().max(1.0);
         assert!(
-            (a - b).abs().max() < 2e-2 * scale,
+            (a - b).abs().max() < 1e-3 * scale,
             "K differs at v = {}: {a} vs {b}",
             committed.v[j]
         );
