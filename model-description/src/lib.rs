@@ -34,3 +34,33 @@ impl std::fmt::Display for DescriptionError {
 }
 
 impl std::error::Error for DescriptionError {}
+
+/// The `main` of a model crate's `describe` binary, which packaging runs so that
+/// the description comes from the same build (and embedded data) as the FMU binary:
+/// writes `modelDescription.xml` and `documentation_section.html` into the directory
+/// given as the first argument.
+pub fn describe_main(
+    description: &ModelDescription,
+    documentation_section: &str,
+) -> std::process::ExitCode {
+    let run = || -> Result<(), String> {
+        let dir = std::env::args_os()
+            .nth(1)
+            .ok_or("usage: describe OUTPUT_DIRECTORY")?;
+        let dir = std::path::Path::new(&dir);
+        let xml = description.to_xml().map_err(|e| e.to_string())?;
+        let write = |name: &str, text: &str| {
+            std::fs::write(dir.join(name), text)
+                .map_err(|e| format!("cannot write {}: {e}", dir.join(name).display()))
+        };
+        write("modelDescription.xml", &xml)?;
+        write("documentation_section.html", documentation_section)
+    };
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("describe: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

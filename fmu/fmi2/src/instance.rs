@@ -410,6 +410,14 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// Lets the model react to new values where its outputs may depend on them.
+    fn after_set(&mut self) {
+        if matches!(self.state, State::InitializationMode | State::StepComplete) {
+            self.model
+                .values_set(&mut self.values, self.time, &self.log);
+        }
+    }
+
     /// `fmi2SetReal`: refuses non-finite values and values outside `[min, max]`.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Fmi2Status {
         let check = |meta: &Meta, &x: &f64| -> Option<String> {
@@ -423,6 +431,7 @@ impl<M: Model> Instance<M> {
                 for (&vr, x) in vrs.iter().zip(values) {
                     self.values.real[vr as usize] = *x;
                 }
+                self.after_set();
                 Fmi2Status::Ok
             }
             Err(s) => s,
@@ -443,6 +452,7 @@ impl<M: Model> Instance<M> {
                 for (&vr, x) in vrs.iter().zip(values) {
                     self.values.integer[vr as usize] = *x;
                 }
+                self.after_set();
                 Fmi2Status::Ok
             }
             Err(s) => s,
@@ -462,6 +472,7 @@ impl<M: Model> Instance<M> {
                 for (&vr, x) in vrs.iter().zip(values) {
                     self.values.boolean[vr as usize] = *x;
                 }
+                self.after_set();
                 Fmi2Status::Ok
             }
             Err(s) => s,
@@ -483,6 +494,7 @@ impl<M: Model> Instance<M> {
                 for (&vr, s) in vrs.iter().zip(values) {
                     self.values.string[vr as usize] = s.unwrap_or_default().to_owned();
                 }
+                self.after_set();
                 Fmi2Status::Ok
             }
             Err(s) => s,

@@ -77,6 +77,11 @@ pub trait Model: Sized + Send + 'static {
         log: &Logger,
     ) -> Result<(), ModelError>;
 
+    /// Called after the importer set values in initialization mode or between steps:
+    /// a model whose outputs depend directly on its inputs recomputes them here, so
+    /// that a get right after the set sees them (direct feedthrough).
+    fn values_set(&mut self, _values: &mut Values, _time: f64, _log: &Logger) {}
+
     /// The model's own state beyond `values`, appended as plain bytes (FMU state).
     fn save_state(&self, out: &mut Vec<u8>);
 

@@ -1,0 +1,580 @@
+//! LPVController as an FMI model: its variables and the sampled control law
+//! `T_delta = sat(K(v) x)`, evaluated at every sample instant and held between.
+
+use crate::schedule::Gains;
+use crate::EMBEDDED;
+use fmi2::{Logger, Model, ModelError, Values};
+use model_description::{
+    BaseUnit, Causality as C, CoSimulation, DefaultExperiment, DependencyKind as D, DisplayUnit,
+    ModelDescription, ScalarVariable, Unit, Variability as V,
+};
+
+/// Value references (the variable table below is the single declaration; these name its rows).
+pub mod vr {
+    /// Real input: roll angle `phi` (rad).
+    pub const PHI: usize = 0;
+    /// Real input: steer angle `delta` (rad).
+    pub const DELTA: usize = 1;
+    /// Real input: roll rate `phi_dot` (rad/s).
+    pub const PHI_DOT: usize = 2;
+    /// Real input: steer rate `delta_dot` (rad/s).
+    pub const DELTA_DOT: usize = 3;
+    /// Real input: forward speed `v` (m/s), the scheduling parameter.
+    pub const V: usize = 4;
+    /// Real output: the saturated steer torque command `T_delta` (N.m).
+    pub const T_DELTA: usize = 5;
+    /// Real outputs: the gains in use, `k_phi, k_delta, k_phi_dot, k_delta_dot` (5 + i).
+    pub const K: usize = 6;
+    /// Real parameter: actuator limit `T_max` (N.m).
+    pub const T_MAX: usize = 10;
+    /// Real parameter: `sample_period` (s).
+    pub const SAMPLE_PERIOD: usize = 11;
+    /// Boolean output: `in_schedule`.
+    pub const IN_SCHEDULE: usize = 0;
+    /// Boolean parameter: `enabled`.
+    pub const ENABLED: usize = 1;
+}
+
+const STATE_NAMES: [&str; 4] = ["phi", "delta", "phi_dot", "delta_dot"];
+
+fn variables() -> Vec<ScalarVariable> {
+    let units = [
+        ("rad", "deg"),
+        ("rad", "deg"),
+        ("rad/s", "deg/s"),
+        ("rad/s", "deg/s"),
+    ];
+    let what = ["Roll angle", "Steer angle", "Roll rate", "Steer rate"];
+    let mut vars: Vec<ScalarVariable> = (0..4)
+        .map(|i| {
+            ScalarVariable::real(STATE_NAMES[i], (vr::PHI + i) as u32)
+                .causality(C::Input)
+                .variability(V::Continuous)
+                .start_real(0.0)
+                .unit(units[i].0, Some(units[i].1))
+                .description(&format!(
+                    "{} of the bicycle, sampled at each sample instant",
+                    what[i]
+                ))
+        })
+        .collect();
+    vars.push(
+        ScalarVariable::real("v", vr::V as u32)
+            .causality(C::Input)
+            .variability(V::Continuous)
+            .start_real(2.0)
+            .unit("m/s", None)
+            .description("Forward speed, the scheduling parameter of K(v)"),
+    );
+    let on_state = STATE_NAMES.map(|n| (n, D::Dependent));
+    let all_inputs = [on_state.as_slice(), &[("v", D::Dependent)]].concat();
+    // Direct feedthrough at sample instants: a get right after a set sees the new command.
+    vars.push(
+        ScalarVariable::real("T_delta", vr::T_DELTA as u32)
+            .causality(C::Output)
+            .variability(V::Discrete)
+            .unit("N.m", None)
+            .depends_on(&all_inputs)
+            .description("Steer torque command sat(K(v) x, ±T_max), updated at each sample instant and held in between"),
+    );
+    let gain_units = ["N.m/rad", "N.m/rad", "N.m.s/rad", "N.m.s/rad"];
+    for (i, name) in ["k_phi", "k_delta", "k_phi_dot", "k_delta_dot"]
+        .into_iter()
+        .enumerate()
+    {
+        vars.push(
+            ScalarVariable::real(name, (vr::K + i) as u32)
+                .causality(C::Output)
+                .variability(V::Discrete)
+                .unit(gain_units[i], None)
+                .depends_on(&[("v", D::Dependent)])
+                .description(&format!(
+                    "Gain on {} in use, K(v) = K_bar(v) Y(v)^-1",
+                    STATE_NAMES[i]
+                )),
+        );
+    }
+    vars.push(
+        ScalarVariable::boolean("in_schedule", vr::IN_SCHEDULE as u32)
+            .causality(C::Output)
+            .variability(V::Discrete)
+            .depends_on(&[("v", D::Dependent)])
+            .description("v is inside the verified range of the schedule (outside: the nearest end's gains are held)"),
+    );
+    vars.push(
+        ScalarVariable::real("T_max", vr::T_MAX as u32)
+            .causality(C::Parameter)
+            .variability(V::Tunable)
+            .start_real(1.5)
+            .range(Some(0.0), None)
+            .unit("N.m", None)
+            .description("Actuator torque limit: the command is saturated to ±T_max"),
+    );
+    vars.push(
+        ScalarVariable::real("sample_period", vr::SAMPLE_PERIOD as u32)
+            .causality(C::Parameter)
+            .variability(V::Fixed)
+            .start_real(0.01)
+            .range(Some(1e-6), None)
+            .unit("s", None)
+            .description("Sample period of the digital controller; sample instants are startTime + k sample_period"),
+    );
+    vars.push(
+        ScalarVariable::boolean("enabled", vr::ENABLED as u32)
+            .causality(C::Parameter)
+            .variability(V::Tunable)
+            .start_boolean(true)
+            .description("Control on; false commands zero torque (the paper's uncontrolled test)"),
+    );
+    vars
+}
+
+fn units() -> Vec<Unit> {
+    let deg = 180.0 / std::f64::consts::PI;
+    let unit = |name: &str, base: BaseUnit, display: Option<(&str, f64)>| Unit {
+        name: name.to_owned(),
+        base_unit: base,
+        display_units: display
+            .map(|(n, factor)| DisplayUnit {
+                name: n.to_owned(),
+                factor,
+                offset: 0.0,
+            })
+            .into_iter()
+            .collect(),
+    };
+    let b = BaseUnit::default;
+    vec![
+        unit("rad", BaseUnit { rad: 1, ..b() }, Some(("deg", deg))),
+        unit(
+            "rad/s",
+            BaseUnit {
+                rad: 1,
+                s: -1,
+                ..b()
+            },
+            Some(("deg/s", deg)),
+        ),
+        unit("m/s", BaseUnit { m: 1, s: -1, ..b() }, None),
+        unit("s", BaseUnit { s: 1, ..b() }, None),
+        unit(
+            "N.m",
+            BaseUnit {
+                kg: 1,
+                m: 2,
+                s: -2,
+                ..b()
+            },
+            None,
+        ),
+        unit(
+            "N.m/rad",
+            BaseUnit {
+                kg: 1,
+                m: 2,
+                s: -2,
+                rad: -1,
+                ..b()
+            },
+            None,
+        ),
+        unit(
+            "N.m.s/rad",
+            BaseUnit {
+                kg: 1,
+                m: 2,
+                s: -1,
+                rad: -1,
+                ..b()
+            },
+            None,
+        ),
+    ]
+}
+
+/// The model description of LPVController, the single source of its XML and dispatch.
+pub fn description() -> ModelDescription {
+    let (lo, hi) = EMBEDDED.range();
+    ModelDescription {
+        model_name: "LPVController".into(),
+        description: format!(
+            "Gain-scheduled LPV state feedback T_delta = sat(K(v) x) for the riderless bicycle \
+             (Andreo, Cerone, Dzung, Regruto), sampled, K(v) = K_bar(v) Y(v)^-1 from the LMIs \
+             (9)-(11). Embedded schedule: v in [{lo}, {hi}] m/s, {}; sha256 {}",
+            crate::schedule_data::SETTINGS,
+            crate::schedule_data::SHA256
+        ),
+        author: "riderless".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        generation_tool: concat!("riderless ", env!("CARGO_PKG_VERSION")).into(),
+        co_simulation: CoSimulation {
+            model_identifier: "LPVController".into(),
+            needs_execution_tool: false,
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        },
+        unit_definitions: units(),
+        log_categories: fmi2::log_categories(),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 15.0,
+            step_size: 0.01,
+        }),
+        variables: variables(),
+    }
+}
+
+/// Relative tolerance for "this time is a sample instant": masters accumulate
+/// `t += h` and drift by ulps from `startTime + k·sample_period`.
+const INSTANT_TOLERANCE: f64 = 1e-9;
+
+/// LPVController's own state: when sampling started, and what was already reported.
+#[derive(Clone, Debug, Default)]
+pub struct Controller {
+    /// Initialization is over: `start` is known and sampling follows the clock.
+    started: bool,
+    /// `startTime`: sample instants are `start + k·sample_period`.
+    start: f64,
+    /// The long-step warning is logged once per instance.
+    warned_long_step: bool,
+    /// Inside an excursion outside the schedule range (warned at its start).
+    outside_schedule: bool,
+    /// `(v, gains)` of the last evaluation: derived data, not FMU state.
+    cached: Option<(f64, Gains)>,
+}
+
+impl Controller {
+    fn period(values: &Values) -> f64 {
+        values.real[vr::SAMPLE_PERIOD]
+    }
+
+    /// Whether `t` is a sample instant.
+    fn is_sample_instant(&self, t: f64, period: f64) -> bool {
+        let k = ((t - self.start) / period).round();
+        (t - (self.start + k * period)).abs() <= INSTANT_TOLERANCE * period.max(t.abs())
+    }
+
+    /// Whether `(t, t + h]` contains a sample instant.
+    fn samples_within(&self, t: f64, h: f64, period: f64) -> bool {
+        let tol = INSTANT_TOLERANCE * period.max(t.abs());
+        let next = ((t - self.start + tol) / period).floor() + 1.0;
+        self.start + next * period <= t + h + tol
+    }
+
+    fn gains(&mut self, v: f64) -> Gains {
+        match self.cached {
+            Some((cached_v, gains)) if cached_v == v => gains,
+            _ => {
+                let gains = EMBEDDED.gains(v);
+                self.cached = Some((v, gains));
+                gains
+            }
+        }
+    }
+
+    /// The sample: reads the inputs, writes the command and the gains in use.
+    fn sample(&mut self, values: &mut Values, time: f64, log: &Logger) {
+        let v = values.real[vr::V];
+        let gains = self.gains(v);
+        if !gains.in_schedule && !self.outside_schedule {
+            let (lo, hi) = EMBEDDED.range();
+            log.warning(&format!(
+                "t = {time}: v = {v} m/s is outside the verified schedule range [{lo}, {hi}] m/s; holding the gains of v = {} m/s until v returns",
+                v.clamp(lo, hi)
+            ));
+        }
+        self.outside_schedule = !gains.in_schedule;
+        let r = &mut values.real;
+        let command: f64 = (0..4).map(|i| gains.k[i] * r[vr::PHI + i]).sum();
+        let t_max = r[vr::T_MAX];
+        r[vr::T_DELTA] = if values.boolean[vr::ENABLED] {
+            command.clamp(-t_max, t_max)
+        } else {
+            0.0
+        };
+        r[vr::K..vr::K + 4].copy_from_slice(&gains.k);
+        values.boolean[vr::IN_SCHEDULE] = gains.in_schedule;
+    }
+}
+
+impl Model for Controller {
+    fmi2::model_info!(description());
+
+    fn new(_: &Values) -> Self {
+        Controller::default()
+    }
+
+    fn exit_initialization(
+        &mut self,
+        values: &mut Values,
+        time: f64,
+        log: &Logger,
+    ) -> Result<(), ModelError> {
+        self.started = true;
+        self.start = time;
+        self.sample(values, time, log);
+        Ok(())
+    }
+
+    fn values_set(&mut self, values: &mut Values, time: f64, log: &Logger) {
+        // In initialization mode the time is the start time, the first sample instant.
+        if !self.started || self.is_sample_instant(time, Self::period(values)) {
+            self.sample(values, time, log);
+        }
+    }
+
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        time: f64,
+        h: f64,
+        log: &Logger,
+    ) -> Result<(), ModelError> {
+        let period = Self::period(values);
+        if h > period * (1.0 + INSTANT_TOLERANCE) && !self.warned_long_step {
+            self.warned_long_step = true;
+            log.warning(&format!(
+                "communicationStepSize {h} s is longer than sample_period {period} s: the inputs are held over the step, so the controller effectively samples every {h} s (warned once)"
+            ));
+        }
+        // Inputs are constant over the step, so every sample inside it sees the
+        // same inputs: evaluating once, at the last, gives the same command.
+        if self.samples_within(time, h, period) {
+            self.sample(values, time + h, log);
+        }
+        Ok(())
+    }
+
+    fn save_state(&self, out: &mut Vec<u8>) {
+        out.extend(self.start.to_le_bytes());
+        out.push(u8::from(self.started));
+        out.push(u8::from(self.warned_long_step));
+        out.push(u8::from(self.outside_schedule));
+    }
+
+    fn restore_state(&mut self, bytes: &[u8], _values: &Values) -> Option<()> {
+        let (start, flags) = bytes.split_first_chunk::<8>()?;
+        let &[started, warned, outside] = flags else {
+            return None;
+        };
+        let start = f64::from_le_bytes(*start);
+        if !start.is_finite() || started > 1 || warned > 1 || outside > 1 {
+            return None;
+        }
+        *self = Controller {
+            started: started == 1,
+            start,
+            warned_long_step: warned == 1,
+            outside_schedule: outside == 1,
+            cached: None,
+        };
+        Some(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi2::abi::{Fmi2CallbackFunctions, FMI2_CO_SIMULATION};
+    use fmi2::{Fmi2Status, Instance, InstantiateArgs};
+
+    fn instance<M: Model>(start: f64) -> Box<Instance<M>> {
+        let guid = M::info().as_ref().map(|i| i.guid.clone()).unwrap();
+        let callbacks = Fmi2CallbackFunctions {
+            logger: None,
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: std::ptr::null_mut(),
+        };
+        let mut inst = Instance::<M>::instantiate(InstantiateArgs {
+            instance_name: Some("test"),
+            fmu_type: FMI2_CO_SIMULATION,
+            guid: Some(&guid),
+            resource_location: None,
+            callbacks: Some(callbacks),
+            logging_on: false,
+        })
+        .unwrap();
+        assert_eq!(inst.setup_experiment(start, None), Fmi2Status::Ok);
+        assert_eq!(inst.enter_initialization_mode(), Fmi2Status::Ok);
+        inst
+    }
+
+    fn initialized(start: f64) -> Box<Instance<Controller>> {
+        let mut c = instance::<Controller>(start);
+        assert_eq!(c.exit_initialization_mode(), Fmi2Status::Ok);
+        c
+    }
+
+    fn set_state(c: &mut Instance<Controller>, x: [f64; 4], v: f64) {
+        let vrs = [0, 1, 2, 3, vr::V as u32];
+        assert_eq!(
+            c.set_real(&vrs, &[x[0], x[1], x[2], x[3], v]),
+            Fmi2Status::Ok
+        );
+    }
+
+    fn command(c: &Instance<Controller>) -> f64 {
+        let mut out = [f64::NAN];
+        assert_eq!(c.get_real(&[vr::T_DELTA as u32], &mut out), Fmi2Status::Ok);
+        out[0]
+    }
+
+    fn expected(x: [f64; 4], v: f64) -> f64 {
+        let k = EMBEDDED.gains(v).k;
+        (0..4).map(|i| k[i] * x[i]).sum::<f64>().clamp(-1.5, 1.5)
+    }
+
+    const X: [f64; 4] = [0.002, -0.001, 0.01, 0.0];
+
+    #[test]
+    fn the_command_follows_the_inputs_at_a_sample_instant() {
+        let mut c = initialized(0.0);
+        set_state(&mut c, X, 1.7);
+        assert_eq!(command(&c), expected(X, 1.7));
+        assert!(command(&c).abs() > 1e-4, "a trivial command proves nothing");
+    }
+
+    #[test]
+    fn between_sample_instants_the_command_is_held() {
+        let mut c = initialized(0.0);
+        set_state(&mut c, X, 1.7);
+        let u0 = command(&c);
+        assert_eq!(c.do_step(0.0, 0.005), Fmi2Status::Ok);
+        set_state(&mut c, [0.0; 4], 1.7);
+        assert_eq!(command(&c), u0, "t = 0.005 is no sample instant");
+        assert_eq!(c.do_step(0.005, 0.005), Fmi2Status::Ok);
+        // t = 0.01: the step sampled the held (zero) state ...
+        assert_eq!(command(&c), 0.0);
+        // ... and a new set at the instant is seen at once.
+        set_state(&mut c, X, 1.7);
+        assert_eq!(command(&c), u0);
+    }
+
+    #[test]
+    fn a_sample_inside_a_communication_step_uses_the_held_inputs() {
+        let mut c = initialized(0.0);
+        let mut t = 0.0;
+        for _ in 0..3 {
+            assert_eq!(c.do_step(t, 0.003), Fmi2Status::Ok);
+            t += 0.003;
+        }
+        set_state(&mut c, X, 1.7); // t = 0.009, not an instant: held
+        assert_eq!(command(&c), 0.0);
+        assert_eq!(c.do_step(t, 0.003), Fmi2Status::Ok); // crosses 0.01
+        assert_eq!(command(&c), expected(X, 1.7));
+    }
+
+    #[test]
+    fn sample_instants_count_from_the_start_time() {
+        let mut c = initialized(0.004);
+        assert_eq!(c.do_step(0.004, 0.005), Fmi2Status::Ok);
+        set_state(&mut c, X, 1.7); // 0.009: no instant
+        assert_eq!(command(&c), 0.0);
+        assert_eq!(c.do_step(0.009, 0.005), Fmi2Status::Ok); // crosses 0.014
+        assert_eq!(command(&c), expected(X, 1.7));
+    }
+
+    #[test]
+    fn the_command_saturates_at_t_max_and_t_max_is_tunable() {
+        let mut c = initialized(0.0);
+        set_state(&mut c, [0.5, 0.0, 0.0, 0.0], 1.7);
+        assert_eq!(command(&c).abs(), 1.5);
+        assert_eq!(c.set_real(&[vr::T_MAX as u32], &[0.7]), Fmi2Status::Ok);
+        assert_eq!(command(&c).abs(), 0.7);
+        assert_eq!(c.set_real(&[vr::T_MAX as u32], &[-1.0]), Fmi2Status::Error);
+    }
+
+    #[test]
+    fn disabled_commands_zero_and_still_reports_gains() {
+        let mut c = initialized(0.0);
+        assert_eq!(
+            c.set_boolean(&[vr::ENABLED as u32], &[false]),
+            Fmi2Status::Ok
+        );
+        set_state(&mut c, X, 1.7);
+        assert_eq!(command(&c), 0.0);
+        let mut k = [0.0; 4];
+        assert_eq!(c.get_real(&[6, 7, 8, 9], &mut k), Fmi2Status::Ok);
+        assert_eq!(k, EMBEDDED.gains(1.7).k);
+    }
+
+    #[test]
+    fn outside_the_schedule_the_end_gains_are_held_and_flagged() {
+        let (lo, hi) = EMBEDDED.range();
+        let mut c = initialized(0.0);
+        let mut flag = [true];
+        for (v, inside, gains_at) in [(hi + 1.0, false, hi), (lo - 0.5, false, lo), (lo, true, lo)]
+        {
+            set_state(&mut c, X, v);
+            assert_eq!(
+                c.get_boolean(&[vr::IN_SCHEDULE as u32], &mut flag),
+                Fmi2Status::Ok
+            );
+            assert_eq!(flag[0], inside, "v = {v}");
+            assert_eq!(command(&c), expected(X, gains_at), "v = {v}");
+        }
+    }
+
+    #[test]
+    fn fmu_state_round_trips_the_sampling_clock() {
+        let mut c = initialized(0.004);
+        set_state(&mut c, X, 1.7);
+        let saved = c.snapshot();
+        let bytes = c.serialize(&saved);
+        let mut other = instance::<Controller>(0.0);
+        let restored = other.deserialize(&bytes).unwrap();
+        assert_eq!(other.restore(&restored), Fmi2Status::Ok);
+        assert_eq!(other.do_step(0.004, 0.005), Fmi2Status::Ok);
+        set_state(&mut other, [0.0; 4], 1.7);
+        assert_eq!(
+            command(&other),
+            expected(X, 1.7),
+            "0.009 is no instant from start 0.004"
+        );
+    }
+
+    /// Test B of the paper at model level (the FMU-level test is in tests/):
+    /// Gauss–Seidel loop with the plant, v falling 1.7 → 1.0 m/s over 14 s.
+    #[test]
+    fn closed_loop_test_b_settles_without_saturating() {
+        use bicycle::model::vr as p;
+        let mut plant = instance::<bicycle::Bicycle>(0.0);
+        assert_eq!(
+            plant.set_real(&[p::PHI as u32], &[(-2.25f64).to_radians()]),
+            Fmi2Status::Ok
+        );
+        assert_eq!(plant.exit_initialization_mode(), Fmi2Status::Ok);
+        let mut c = initialized(0.0);
+        let h = 0.01;
+        let (mut peak_late, mut peak_torque) = (0.0f64, 0.0f64);
+        for k in 0..1500 {
+            let t = f64::from(k) * h;
+            let v = (1.7 - 0.05 * t).max(1.0);
+            let mut x = [0.0; 4];
+            plant.get_real(&[3, 4, 5, 6], &mut x);
+            set_state(&mut c, x, v);
+            let u = command(&c);
+            peak_torque = peak_torque.max(u.abs());
+            if t >= 10.0 {
+                peak_late = peak_late.max(x[0].abs().to_degrees());
+            }
+            plant.set_real(&[p::T_DELTA as u32, p::V as u32], &[u, v]);
+            assert_eq!(plant.do_step(t, h), Fmi2Status::Ok);
+            assert_eq!(c.do_step(t, h), Fmi2Status::Ok);
+        }
+        assert!(
+            peak_late <= 0.1,
+            "|phi| after 10 s peaks at {peak_late} deg"
+        );
+        assert!(peak_torque < 1.5, "saturated: peak |T_delta| {peak_torque}");
+    }
+}
