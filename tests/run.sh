@@ -12,41 +12,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 
-# --------------------------------------------------------------------------- Debian packages
-# libopenblas-dev, libgfortran-12-dev: BLAS/LAPACK for the synthesis tool.
-# libtbb12, libatomic1, libstdc++6: needed by ecospy's libecosc.so and libcosimpy's libcosimc.so.
-# binutils: nm, used to check the FMU's exported symbols.
-DEBIAN_PACKAGES=(libopenblas-dev libgfortran-12-dev libtbb12 libatomic1 libstdc++6 binutils)
-# Debian's python3.11 needs python3.11-venv for `python3.11 -m venv` (ensurepip).
-if ! python3.11 -c 'import ensurepip' >/dev/null 2>&1; then
-    DEBIAN_PACKAGES+=(python3.11-venv)
-fi
-missing=()
-for package in "${DEBIAN_PACKAGES[@]}"; do
-    if ! dpkg -s "$package" >/dev/null 2>&1; then
-        missing+=("$package")
-    fi
-done
-if ((${#missing[@]})); then
-    step "installing Debian packages: ${missing[*]}"
-    apt-get update
-    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${missing[@]}"
-fi
-
-# --------------------------------------------------------------------------- Python environment
-requirements=tests/requirements.txt
-stamp=.venv/.requirements.sha256
-wanted="$(sha256sum "$requirements" | cut -d' ' -f1) $(python3.11 -c 'import sys; print(sys.version.split()[0])')"
-if [[ ! -x .venv/bin/python ]] || ! .venv/bin/python -c 'import sys' >/dev/null 2>&1; then
-    step "creating .venv"
-    rm -rf .venv
-    python3.11 -m venv .venv
-fi
-if [[ "$(cat "$stamp" 2>/dev/null || true)" != "$wanted" ]]; then
-    step "installing $requirements into .venv"
-    .venv/bin/python -m pip install --disable-pip-version-check --no-input -r "$requirements"
-    echo "$wanted" >"$stamp"
-fi
+# Debian packages and the Python venv (shared with the main job).
+source tests/env.sh
 
 # --------------------------------------------------------------------------- Rust
 step "cargo fmt --check"
@@ -55,6 +22,7 @@ step "cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 # The 44 exported C functions are generated only with each model's fmu-export feature.
 cargo clippy -p bicycle --features fmu-export --all-targets -- -D warnings
+cargo clippy -p controller --features fmu-export --all-targets -- -D warnings
 step "cargo test"
 cargo test --workspace
 

@@ -1,25 +1,60 @@
-//! Building an FMU's cdylib with cargo, exactly as a user would.
+//! Building a model crate with cargo, exactly as a user would: its cdylib with
+//! the `fmu-export` feature, and its `describe` binary from the same sources and
+//! embedded data.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Builds `crate_name` in release mode with its FMI export feature and returns the `.so`.
-pub fn build_cdylib(workspace: &Path, crate_name: &str) -> Result<PathBuf, String> {
+/// Environment every build of the model crates gets (e.g. the schedule file).
+pub type BuildEnv<'a> = &'a [(&'a str, &'a Path)];
+
+fn cargo(workspace: &Path, env: BuildEnv<'_>, args: &[&str]) -> Result<(), String> {
     // `cargo run` sets CARGO to the cargo that runs us; fall back to PATH.
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let status = Command::new(&cargo)
-        .current_dir(workspace)
-        .args(["build", "--release", "--lib", "-p", crate_name])
-        .args(["--features", &format!("{crate_name}/fmu-export")])
+    let mut command = Command::new(&cargo);
+    command.current_dir(workspace).args(args);
+    for (key, value) in env {
+        command.env(key, value);
+    }
+    let status = command
         .status()
         .map_err(|e| format!("cannot run {}: {e}", cargo.to_string_lossy()))?;
-    if !status.success() {
-        return Err(format!("cargo build of {crate_name} failed ({status})"));
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("cargo {} failed ({status})", args.join(" ")))
     }
-    let target = std::env::var_os("CARGO_TARGET_DIR")
+}
+
+fn target_dir(workspace: &Path) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| workspace.join("target"));
-    let so = target.join("release").join(format!("lib{crate_name}.so"));
+        .unwrap_or_else(|| workspace.join("target"))
+}
+
+/// Builds `crate_name`'s cdylib in release mode with its FMI export and returns the `.so`.
+pub fn build_cdylib(
+    workspace: &Path,
+    crate_name: &str,
+    env: BuildEnv<'_>,
+) -> Result<PathBuf, String> {
+    let feature = format!("{crate_name}/fmu-export");
+    cargo(
+        workspace,
+        env,
+        &[
+            "build",
+            "--release",
+            "--lib",
+            "-p",
+            crate_name,
+            "--features",
+            &feature,
+        ],
+    )?;
+    let so = target_dir(workspace)
+        .join("release")
+        .join(format!("lib{crate_name}.so"));
     if !so.is_file() {
         return Err(format!(
             "cargo reported success but {} is missing",
@@ -27,4 +62,31 @@ pub fn build_cdylib(workspace: &Path, crate_name: &str) -> Result<PathBuf, Strin
         ));
     }
     Ok(so)
+}
+
+/// Runs `crate_name`'s `<crate>-describe` binary, which writes `modelDescription.xml`
+/// and `documentation_section.html` into `out`.
+pub fn describe(
+    workspace: &Path,
+    crate_name: &str,
+    env: BuildEnv<'_>,
+    out: &Path,
+) -> Result<(), String> {
+    let bin = format!("{crate_name}-describe");
+    let out = out.to_str().ok_or("the output directory is not UTF-8")?;
+    cargo(
+        workspace,
+        env,
+        &[
+            "run",
+            "--release",
+            "-q",
+            "-p",
+            crate_name,
+            "--bin",
+            &bin,
+            "--",
+            out,
+        ],
+    )
 }

@@ -1,51 +1,60 @@
-//! `cargo run --release -p packaging`: builds every FMU into `dist/` and prints a summary.
+//! `cargo run --release -p packaging [-- options]`: the main job. Prepares the gain
+//! schedule, builds every FMU and the closed-loop SSP into `dist/`, prints a summary.
 //!
-//! For each model: build its cdylib with the `fmu-export` feature, write
-//! `modelDescription.xml` from the model's Rust description (the same one the
-//! binary derives its GUID from), generate `documentation/index.html`, zip.
+//! For each model: build its cdylib with the `fmu-export` feature; run its
+//! `describe` binary (same sources, same embedded schedule) for
+//! `modelDescription.xml`; generate `documentation/index.html`; zip.
 
 mod archive;
 mod cargo_build;
 mod docs;
+mod schedule;
+mod ssp;
 
 use archive::{write_zip, Entry};
 use model_description::ModelDescription;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// What packaging needs to know about one FMU.
-struct FmuSpec {
-    crate_name: &'static str,
-    description: fn() -> ModelDescription,
-    equations_html: fn() -> String,
-}
+/// The model crates, in build order.
+const MODEL_CRATES: &[&str] = &["bicycle", "controller"];
 
-const FMUS: &[FmuSpec] = &[FmuSpec {
-    crate_name: "bicycle",
-    description: bicycle::description,
-    equations_html: bicycle::equations_html,
-}];
-
-/// The `.fmu` written for one model, for the summary.
+/// The `.fmu` written for one model.
 struct Built {
     path: PathBuf,
+    description: ModelDescription,
     guid: String,
-    variables: usize,
-    bytes: u64,
 }
 
-fn package(workspace: &Path, dist: &Path, spec: &FmuSpec) -> Result<Built, String> {
-    let desc = (spec.description)();
-    let xml = desc
-        .to_xml()
-        .map_err(|e| format!("{}: {e}", spec.crate_name))?;
-    let guid = desc
-        .guid()
-        .map_err(|e| format!("{}: {e}", spec.crate_name))?;
-    let identifier = &desc.co_simulation.model_identifier;
-    let so = cargo_build::build_cdylib(workspace, spec.crate_name)?;
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+}
+
+fn package(
+    workspace: &Path,
+    dist: &Path,
+    crate_name: &str,
+    env: cargo_build::BuildEnv<'_>,
+) -> Result<Built, String> {
+    let so = cargo_build::build_cdylib(workspace, crate_name, env)?;
+    let scratch = dist.join(format!(".{crate_name}"));
+    std::fs::create_dir_all(&scratch)
+        .map_err(|e| format!("cannot create {}: {e}", scratch.display()))?;
+    cargo_build::describe(workspace, crate_name, env, &scratch)?;
+    let read = |name: &str| {
+        std::fs::read_to_string(scratch.join(name))
+            .map_err(|e| format!("cannot read {}: {e}", scratch.join(name).display()))
+    };
+    let xml = read("modelDescription.xml")?;
+    let section = read("documentation_section.html")?;
+    std::fs::remove_dir_all(&scratch)
+        .map_err(|e| format!("cannot remove {}: {e}", scratch.display()))?;
+    let (description, guid) =
+        model_description::parse_xml(&xml).map_err(|e| format!("{crate_name}: {e}"))?;
     let binary = std::fs::read(&so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
-    let html = docs::index_html(&desc, &guid, &(spec.equations_html)());
+    let html = docs::index_html(&description, &guid, &section);
+    let identifier = description.co_simulation.model_identifier.clone();
     let entries = [
         Entry {
             path: "modelDescription.xml".into(),
@@ -62,13 +71,75 @@ fn package(workspace: &Path, dist: &Path, spec: &FmuSpec) -> Result<Built, Strin
     ];
     let path = dist.join(format!("{identifier}.fmu"));
     write_zip(&path, &entries)?;
-    let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
     Ok(Built {
         path,
+        description,
         guid,
-        variables: desc.variables.len(),
-        bytes,
     })
+}
+
+/// The closed loop: plant and controller wired by name, test B's initial roll.
+fn closed_loop(dist: &Path, plant: &Built, controller: &Built) -> Result<PathBuf, String> {
+    let components = [
+        ssp::Component {
+            name: "bicycle",
+            source: format!("resources/{}", file_name(&plant.path)),
+            description: &plant.description,
+        },
+        ssp::Component {
+            name: "controller",
+            source: format!("resources/{}", file_name(&controller.path)),
+            description: &controller.description,
+        },
+    ];
+    // The paper's test B starts at -2.25 deg roll and 1.7 m/s.
+    let parameters = [
+        ssp::Parameter {
+            component: "bicycle",
+            variable: "phi",
+            value: (-2.25f64).to_radians(),
+        },
+        ssp::Parameter {
+            component: "bicycle",
+            variable: "v",
+            value: 1.7,
+        },
+        ssp::Parameter {
+            component: "controller",
+            variable: "v",
+            value: 1.7,
+        },
+    ];
+    let ssd = ssp::system_structure("BicycleClosedLoop", &components, &parameters, 15.0)?;
+    let read = |p: &Path| std::fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()));
+    let entries = [
+        Entry {
+            path: "SystemStructure.ssd".into(),
+            bytes: ssd.into_bytes(),
+        },
+        Entry {
+            path: components[0].source.clone(),
+            bytes: read(&plant.path)?,
+        },
+        Entry {
+            path: components[1].source.clone(),
+            bytes: read(&controller.path)?,
+        },
+    ];
+    let path = dist.join("BicycleClosedLoop.ssp");
+    write_zip(&path, &entries)?;
+    Ok(path)
+}
+
+fn usage() -> String {
+    format!(
+        "usage: cargo run --release -p packaging [-- [--dist DIR] [synthesis options]]\n\n\
+         Builds BicycleLPV.fmu, LPVController.fmu and BicycleClosedLoop.ssp into DIR (default dist/).\n\
+         Without synthesis options the controller embeds the committed default schedule\n\
+         (synth/schedule/default.json) after verifying it; with any, it embeds a new\n\
+         synthesis for those settings. The synthesis options are synth's:\n\n{}",
+        synth::cli::usage()
+    )
 }
 
 fn run(args: &[String]) -> Result<(), String> {
@@ -77,40 +148,51 @@ fn run(args: &[String]) -> Result<(), String> {
         .ok_or("packaging must sit one level below the workspace root")?
         .to_path_buf();
     let mut dist = workspace.join("dist");
+    let mut synth_args = Vec::new();
     let mut rest = args.iter();
     while let Some(arg) = rest.next() {
         match arg.as_str() {
-            "--dist" => {
-                dist = PathBuf::from(rest.next().ok_or("--dist needs a directory")?);
-            }
+            "--dist" => dist = PathBuf::from(rest.next().ok_or("--dist needs a directory")?),
             "-h" | "--help" => {
-                println!("usage: cargo run --release -p packaging [-- --dist DIR]\n\nBuilds every FMU into DIR (default: dist/).");
+                println!("{}", usage());
                 return Ok(());
             }
-            other => return Err(format!("unknown argument '{other}' (try --help)")),
+            "--out" => {
+                return Err(
+                    "--out is packaging's to choose: the schedule goes to DIST/schedule.json"
+                        .into(),
+                )
+            }
+            _ => synth_args.push(arg.clone()),
         }
     }
     std::fs::create_dir_all(&dist).map_err(|e| format!("cannot create {}: {e}", dist.display()))?;
+    let dist = dist
+        .canonicalize()
+        .map_err(|e| format!("{}: {e}", dist.display()))?;
+    let schedule = schedule::prepare(&workspace, &dist, &synth_args)?;
+    let env: &[(&str, &Path)] = &[("RIDERLESS_SCHEDULE", &schedule.path)];
     let mut built = Vec::new();
-    for spec in FMUS {
-        built.push(package(&workspace, &dist, spec)?);
+    for crate_name in MODEL_CRATES {
+        built.push(package(&workspace, &dist, crate_name, env)?);
     }
-    println!(
-        "\nriderless: wrote {} FMU(s) into {}",
-        built.len(),
-        dist.display()
-    );
+    let ssp = closed_loop(&dist, &built[0], &built[1])?;
+
+    println!("\nriderless: wrote into {}", dist.display());
+    println!("  schedule.json            {}", schedule.summary);
     for b in &built {
+        let bytes = std::fs::metadata(&b.path).map_or(0, |m| m.len());
         println!(
-            "  {:<24} {:>8} bytes  {} variables  GUID {}",
-            b.path
-                .file_name()
-                .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
-            b.bytes,
-            b.variables,
+            "  {:<24} {bytes:>8} bytes  {} variables  GUID {}",
+            file_name(&b.path),
+            b.description.variables.len(),
             b.guid
         );
     }
+    println!(
+        "  {:<24} plant and controller wired by name, test B's initial state",
+        file_name(&ssp)
+    );
     Ok(())
 }
 

@@ -1,0 +1,38 @@
+//! The gain schedule the controller embeds: synthesized for the user's bounds,
+//! or the committed default after checking it.
+
+use std::path::{Path, PathBuf};
+
+/// The schedule for this build and what was done to get it.
+pub struct Prepared {
+    /// The file the controller build embeds (`dist/schedule.json`).
+    pub path: PathBuf,
+    /// One line for the summary.
+    pub summary: String,
+}
+
+/// With synthesis flags: runs the synthesis (verified) into `dist/schedule.json`.
+/// Without: verifies `synth/schedule/default.json` and copies it there.
+pub fn prepare(workspace: &Path, dist: &Path, synth_args: &[String]) -> Result<Prepared, String> {
+    let path = dist.join("schedule.json");
+    if synth_args.is_empty() {
+        let default = workspace.join("synth/schedule/default.json");
+        let text = std::fs::read_to_string(&default)
+            .map_err(|e| format!("cannot read {}: {e}", default.display()))?;
+        let schedule =
+            synth::Schedule::from_json(&text).map_err(|e| format!("{}: {e}", default.display()))?;
+        let verification = synth::verify(&schedule, &schedule.settings)
+            .map_err(|e| format!("the committed default schedule fails verification: {e}"))?;
+        println!("{}", verification.report());
+        std::fs::write(&path, &text)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        let summary = format!("default schedule ({}), verified", default.display());
+        return Ok(Prepared { path, summary });
+    }
+    let mut args = synth_args.to_vec();
+    args.extend(["--out".to_owned(), path.display().to_string()]);
+    let command = synth::cli::parse(&args).map_err(|e| e.to_string())?;
+    synth::cli::run(&command).map_err(|e| e.to_string())?;
+    let summary = format!("synthesized for {} and verified", synth_args.join(" "));
+    Ok(Prepared { path, summary })
+}
