@@ -20,9 +20,6 @@ step "cargo fmt --check"
 cargo fmt --all -- --check
 step "cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
-# The 44 exported C functions are generated only with each model's fmu-export feature.
-cargo clippy -p bicycle --features fmu-export --all-targets -- -D warnings
-cargo clippy -p controller --features fmu-export --all-targets -- -D warnings
 step "cargo test"
 cargo test --workspace
 

@@ -1,6 +1,5 @@
-//! Building a model crate with cargo, exactly as a user would: its cdylib with
-//! the `fmu-export` feature, and its `describe` binary from the same sources and
-//! embedded data.
+//! Building a model with cargo, exactly as a user would: its `<crate>-fmu`
+//! cdylib, and its `describe` binary from the same sources and embedded data.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -32,29 +31,17 @@ fn target_dir(workspace: &Path) -> PathBuf {
         .unwrap_or_else(|| workspace.join("target"))
 }
 
-/// Builds `crate_name`'s cdylib in release mode with its FMI export and returns the `.so`.
+/// Builds `crate_name`'s FMU binary (the `<crate>-fmu` cdylib) in release mode and returns the `.so`.
 pub fn build_cdylib(
     workspace: &Path,
     crate_name: &str,
     env: BuildEnv<'_>,
 ) -> Result<PathBuf, String> {
-    let feature = format!("{crate_name}/fmu-export");
-    cargo(
-        workspace,
-        env,
-        &[
-            "build",
-            "--release",
-            "--lib",
-            "-p",
-            crate_name,
-            "--features",
-            &feature,
-        ],
-    )?;
+    let package = format!("{crate_name}-fmu");
+    cargo(workspace, env, &["build", "--release", "-p", &package])?;
     let so = target_dir(workspace)
         .join("release")
-        .join(format!("lib{crate_name}.so"));
+        .join(format!("lib{crate_name}_fmu.so"));
     if !so.is_file() {
         return Err(format!(
             "cargo reported success but {} is missing",

@@ -1,7 +1,7 @@
 //! `cargo run --release -p packaging [-- options]`: the main job. Prepares the gain
 //! schedule, builds every FMU and the closed-loop SSP into `dist/`, prints a summary.
 //!
-//! For each model: build its cdylib with the `fmu-export` feature; run its
+//! For each model: build its FMU binary (the `<crate>-fmu` cdylib); run its
 //! `describe` binary (same sources, same embedded schedule) for
 //! `modelDescription.xml`; generate `documentation/index.html`; zip.
 

@@ -11,6 +11,3 @@ pub mod plant;
 
 pub use docs::equations_html;
 pub use model::{description, Bicycle};
-
-#[cfg(feature = "fmu-export")]
-fmi2::export_fmi2!(crate::Bicycle);

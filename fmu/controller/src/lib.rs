@@ -23,6 +23,3 @@ pub const EMBEDDED: schedule::GainSchedule = schedule::GainSchedule {
     y: &schedule_data::Y,
     k_bar: &schedule_data::K_BAR,
 };
-
-#[cfg(feature = "fmu-export")]
-fmi2::export_fmi2!(crate::Controller);

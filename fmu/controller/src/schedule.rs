@@ -76,20 +76,29 @@ mod tests {
 
     fn close(a: [f64; 4], b: [f64; 4]) -> bool {
         // The Cholesky solve rounds: a few ulps of the gains' size.
-        a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-14 * y.abs().max(1.0))
+        a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= 1e-14 * y.abs().max(1.0))
     }
 
     #[test]
     fn grid_points_give_k_bar_times_y_inverse() {
         assert!(close(TOY.gains(1.0).k, [1.0, 2.0, 3.0, 4.0]));
-        assert!(close(TOY.gains(2.0).k, [2.0, 2.0, 2.0, 2.0]), "{:?}", TOY.gains(2.0).k);
+        assert!(
+            close(TOY.gains(2.0).k, [2.0, 2.0, 2.0, 2.0]),
+            "{:?}",
+            TOY.gains(2.0).k
+        );
     }
 
     #[test]
     fn between_points_y_and_k_bar_are_interpolated_not_k() {
         // At v = 1.5: Y = 1.5 I, K_bar = [2.5, 3, 3.5, 4]; K = K_bar / 1.5.
         let k = TOY.gains(1.5).k;
-        assert!(close(k, [2.5 / 1.5, 3.0 / 1.5, 3.5 / 1.5, 4.0 / 1.5]), "{k:?}");
+        assert!(
+            close(k, [2.5 / 1.5, 3.0 / 1.5, 3.5 / 1.5, 4.0 / 1.5]),
+            "{k:?}"
+        );
         // Interpolating K itself would give 2.75 for the first gain, not 1.667.
     }
 

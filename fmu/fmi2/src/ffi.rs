@@ -768,8 +768,8 @@ pub type EventInfo = c_void;
 
 /// Exports the 44 FMI 2.0 functions for a model type.
 ///
-/// Invoke once, in the model's crate, behind a cargo feature so that Rust
-/// programs can link several models without symbol clashes.
+/// Invoke once per model, in a crate of type `cdylib` only (`fmu/<model>/export`):
+/// no Rust program can link that crate, so two models' symbols never clash.
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {

@@ -1,0 +1,96 @@
+//! Native cost of LPVController per sample: set the five inputs (the gains are
+//! re-interpolated when `v` changes: two 4×4 blends and a Cholesky solve), then
+//! `fmi2DoStep` across the next sample instant.
+//! Run: `cargo bench -p controller --bench do_step`.
+
+use controller::model::vr;
+use controller::Controller;
+use criterion::{criterion_group, criterion_main, Criterion};
+use fmi2::abi::{Fmi2CallbackFunctions, FMI2_CO_SIMULATION};
+use fmi2::{Fmi2Status, Instance, InstantiateArgs, Model};
+use std::hint::black_box;
+
+fn initialized() -> Box<Instance<Controller>> {
+    let guid = match Controller::info() {
+        Ok(info) => info.guid.clone(),
+        Err(e) => panic!("invalid description: {e}"),
+    };
+    let callbacks = Fmi2CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
+    let args = InstantiateArgs {
+        instance_name: Some("bench"),
+        fmu_type: FMI2_CO_SIMULATION,
+        guid: Some(&guid),
+        resource_location: None,
+        callbacks: Some(callbacks),
+        logging_on: false,
+    };
+    let Some(mut inst) = Instance::<Controller>::instantiate(args) else {
+        panic!("instantiate failed")
+    };
+    assert_eq!(inst.enter_initialization_mode(), Fmi2Status::Ok);
+    assert_eq!(inst.exit_initialization_mode(), Fmi2Status::Ok);
+    inst
+}
+
+const INPUTS: [u32; 5] = [
+    vr::PHI as u32,
+    vr::DELTA as u32,
+    vr::PHI_DOT as u32,
+    vr::DELTA_DOT as u32,
+    vr::V as u32,
+];
+
+fn bench(c: &mut Criterion) {
+    let h = 0.01;
+    let mut inst = initialized();
+    let mut k = 0u32;
+    c.bench_function("controller set inputs (new v) + do_step", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            // A new speed inside the schedule every sample, as in test B.
+            let v = 1.0 + f64::from(k % 4000) * 1e-3;
+            let t = inst.time();
+            inst.set_real(&INPUTS, &[0.01, -0.002, 0.03, 0.1, v]);
+            black_box(inst.do_step(black_box(t), black_box(h)))
+        })
+    });
+
+    let mut inst = initialized();
+    c.bench_function("controller set inputs (same v) + do_step", |b| {
+        b.iter(|| {
+            let t = inst.time();
+            inst.set_real(&INPUTS, &[0.01, -0.002, 0.03, 0.1, 1.7]);
+            black_box(inst.do_step(black_box(t), black_box(h)))
+        })
+    });
+
+    let mut inst = initialized();
+    c.bench_function("controller do_step only (same v)", |b| {
+        b.iter(|| {
+            let t = inst.time();
+            black_box(inst.do_step(black_box(t), black_box(h)))
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches, gains);
+
+fn bench_gains(c: &mut Criterion) {
+    let mut k = 0u32;
+    c.bench_function("controller EMBEDDED.gains(v) alone", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let v = 1.0 + f64::from(k % 4000) * 1e-3;
+            black_box(controller::EMBEDDED.gains(black_box(v)))
+        })
+    });
+}
+
+criterion_group!(gains, bench_gains);
