@@ -224,9 +224,9 @@ pub fn run(cmd: &Command) -> Result<(), SynthError> {
     let r = &schedule.solver;
     eprintln!(
         "synth: clarabel {} in {} iterations, build {:.3} s, solve {:.3} s; residuals primal {:.2e}, dual {:.2e}, \
-         relative gap {:.2e}; objective {:.6}; {} variables, {} rows",
+         relative gap {:.2e}; objective {:.6}; {} variables, {} rows; attempt {} (equilibration {})",
         r.status, r.iterations, r.build_time, r.solve_time, r.res_primal, r.res_dual, r.gap_rel, r.objective,
-        r.variables, r.rows
+        r.variables, r.rows, r.attempts, if r.equilibrated { "on" } else { "off" }
     );
     let ver = verify::margins(&schedule, s)?;
     eprint!("{}", ver.report());

@@ -15,7 +15,7 @@ pub struct SolverReport {
     pub iterations: u32,
     /// Time spent assembling the conic program (s).
     pub build_time: f64,
-    /// Clarabel's own solve time (s).
+    /// Clarabel's own solve time, all attempts (s).
     pub solve_time: f64,
     /// Primal residual.
     pub res_primal: f64,
@@ -29,6 +29,10 @@ pub struct SolverReport {
     pub variables: usize,
     /// Constraint rows.
     pub rows: usize,
+    /// Clarabel runs made (a second one only if the first gave neither a solution nor a certificate).
+    pub attempts: u32,
+    /// Whether the run reported here used Clarabel's equilibration.
+    pub equilibrated: bool,
 }
 
 /// A synthesized schedule: on each grid speed `v_j`, `Y_j`, `K_bar_j` and `K_j = K_bar_j Y_j⁻¹`.
@@ -124,6 +128,8 @@ impl Schedule {
                 "objective": r.objective,
                 "variables": r.variables,
                 "rows": r.rows,
+                "attempts": r.attempts,
+                "equilibrated": r.equilibrated,
             },
         });
         if let (Some(ver), Some(obj)) = (&self.verification, doc.as_object_mut()) {
@@ -256,6 +262,8 @@ impl Schedule {
             objective: g("objective")?,
             variables: g("variables")? as usize,
             rows: g("rows")? as usize,
+            attempts: g("attempts")? as u32,
+            equilibrated: field(&sol, "equilibrated")?.as_bool().unwrap_or(true),
         };
         let verification = match doc.get("verification") {
             Some(ver) => Some(Verification::from_json_value(ver)?),
@@ -389,6 +397,8 @@ mod tests {
                 objective: 2.7,
                 variables: 46,
                 rows: 300,
+                attempts: 2,
+                equilibrated: true,
             },
             verification: Some(Verification {
                 y_positive: c,

@@ -52,15 +52,14 @@ pub fn synthesize_with(
 }
 
 /// Clarabel's settings used here; the CVXPY reference passes the same tolerances.
-pub fn clarabel_settings(verbose: bool) -> DefaultSettings<f64> {
+///
+/// `equilibrate` switches Clarabel's Ruiz equilibration; see [`solve`] for why
+/// the first attempt runs without it.
+pub fn clarabel_settings(verbose: bool, equilibrate: bool) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose,
         max_iter: 200,
-        // Clarabel's defaults, stated so that the benchmark can match them:
-        // looser gaps (1e-7) stop at objectives 1 % off the optimum here.
-        tol_gap_abs: 1e-8,
-        tol_gap_rel: 1e-8,
-        tol_feas: 1e-8,
+        equilibrate_enable: equilibrate,
         ..DefaultSettings::default()
     }
 }
@@ -74,29 +73,55 @@ pub fn solve(settings: &Settings, options: &SolveOptions) -> Result<(Schedule, P
     let (program, layout) = lmi::build(settings, &v);
     let (p, a) = program.matrices();
     let build_time = start.elapsed().as_secs_f64();
-    let mut solver = DefaultSolver::new(
-        &p,
-        &program.q,
-        &a,
-        &program.b,
-        &program.cones,
-        clarabel_settings(options.verbose),
-    )
-    .map_err(|e| SynthError::Solver(format!("{e:?}")))?;
-    solver.solve();
+    let mut solve_time = 0.0;
+    let mut attempts = 0;
+    let mut last = None;
+    // The LMIs are already scaled by S and u_max; Clarabel's equilibration on top of
+    // that doubles the iterations on fine grids (56 instead of 27 at N = 1000) but
+    // is needed on some others (v_min = 0.5 m/s, N = 90 stalls without it, and an
+    // infeasible problem ends in NumericalError instead of a certificate). So: first
+    // without, and if that gives neither a solution nor a certificate, Clarabel's
+    // defaults.
+    for equilibrate in [false, true] {
+        attempts += 1;
+        let mut solver = DefaultSolver::new(
+            &p,
+            &program.q,
+            &a,
+            &program.b,
+            &program.cones,
+            clarabel_settings(options.verbose, equilibrate),
+        )
+        .map_err(|e| SynthError::Solver(format!("{e:?}")))?;
+        solver.solve();
+        solve_time += solver.solution.solve_time;
+        let done = matches!(
+            solver.solution.status,
+            SolverStatus::Solved | SolverStatus::PrimalInfeasible
+        );
+        last = Some((solver, equilibrate));
+        if done {
+            break;
+        }
+    }
+    let Some((solver, equilibrated)) = last else {
+        return Err(SynthError::Solver("no solver attempt ran".into()));
+    };
     let info = &solver.info;
     let sol = &solver.solution;
     let report = SolverReport {
         status: format!("{:?}", sol.status),
         iterations: sol.iterations,
         build_time,
-        solve_time: sol.solve_time,
+        solve_time,
         res_primal: info.res_primal,
         res_dual: info.res_dual,
         gap_rel: info.gap_rel,
         objective: sol.obj_val,
         variables: program.n_vars,
         rows: program.n_rows(),
+        attempts,
+        equilibrated,
     };
     match sol.status {
         SolverStatus::Solved => {}
