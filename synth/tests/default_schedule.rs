@@ -35,7 +35,8 @@ fn default_synthesis_passes_verification_and_matches_the_committed_file() {
     assert_eq!(committed.v, fresh.schedule.v);
     synth::verify(&committed, &settings).expect("the committed schedule verifies");
     // Clarabel stops at a relative gap of 1e-8 and the regularized optimum is unique;
-    // debug and release builds here agree bit for bit. Another OpenBLAS build sums
+    // debug and release builds here agree bit for bit, and the two Clarabel
+    // configurations (equilibration off / on) land 2e-4 apart. Another OpenBLAS build sums
     // in another order, a rounding-level change the interior-point path can amplify
     // by the conditioning of Y (up to ~1e3). 1e-3 of the largest gain at each speed
     // is far below anything the closed loop notices and far above those effects,
