@@ -1,8 +1,9 @@
-"""Shared fixtures: where the FMU is, its model description, and fmpy-driven instances.
+"""Shared fixtures: where the FMUs are, their model descriptions, and fmpy-driven instances.
 
-The FMU under test is `dist/BicycleLPV.fmu`, written by the packaging step
-(`bash packaging/build.sh`). Set RIDERLESS_DIST to test the FMUs of another
-folder. A missing FMU fails every test that needs it: it is never skipped.
+The units under test are `dist/BicycleLPV.fmu`, `dist/LPVController.fmu`,
+`dist/BicycleClosedLoop.ssp` and `dist/schedule.json`, written by the packaging
+step (`bash packaging/build.sh`). Set RIDERLESS_DIST to test the files of another
+folder. A missing file fails every test that needs it: it is never skipped.
 """
 
 from __future__ import annotations
@@ -21,17 +22,48 @@ from driver import Bicycle  # noqa: E402
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DIST = Path(os.environ.get("RIDERLESS_DIST", REPO_ROOT / "dist"))
 BICYCLE_FMU = DIST / "BicycleLPV.fmu"
+CONTROLLER_FMU = DIST / "LPVController.fmu"
+CLOSED_LOOP_SSP = DIST / "BicycleClosedLoop.ssp"
+SCHEDULE_JSON = DIST / "schedule.json"
 BUILD_HINT = "build it first: `bash packaging/build.sh` (or `cargo run --release -p packaging`) in the repo root"
 
 
 # --------------------------------------------------------------------------- the FMU file
 
 
+def built(path: Path) -> Path:
+    """`path` if the packaging step wrote it; otherwise the test fails, saying how to build it."""
+    if not path.is_file():
+        pytest.fail(f"{path} does not exist: {BUILD_HINT}", pytrace=False)
+    return path
+
+
 @pytest.fixture(scope="session")
 def fmu_path() -> Path:
-    if not BICYCLE_FMU.is_file():
-        pytest.fail(f"{BICYCLE_FMU} does not exist: {BUILD_HINT}", pytrace=False)
-    return BICYCLE_FMU
+    return built(BICYCLE_FMU)
+
+
+@pytest.fixture(scope="session")
+def controller_fmu_path() -> Path:
+    return built(CONTROLLER_FMU)
+
+
+@pytest.fixture(scope="session")
+def ssp_path() -> Path:
+    return built(CLOSED_LOOP_SSP)
+
+
+@pytest.fixture(scope="session")
+def schedule_json() -> Path:
+    return built(SCHEDULE_JSON)
+
+
+@pytest.fixture(scope="session")
+def closed_loop(fmu_path, controller_fmu_path):
+    """The Gauss-Seidel/Jacobi master of tests/master.py over the two built FMUs."""
+    from master import ClosedLoop, FmuFile
+
+    return ClosedLoop(FmuFile.open(fmu_path), FmuFile.open(controller_fmu_path))
 
 
 @pytest.fixture(scope="session")

@@ -27,17 +27,29 @@ pub struct Parameter<'a> {
     pub value: f64,
 }
 
-fn connectors(desc: &ModelDescription) -> Vec<(&str, &'static str, bool)> {
-    desc.variables
+/// The connectors of `component`: its wired inputs and outputs only. fmpy 0.3.32's
+/// SSD reader wires an undriven input connector to the previous connection's
+/// source, so an unconnected input must not be listed; it keeps its start value.
+fn connectors<'a>(
+    component: &'a Component<'a>,
+    wired: &[(&str, &str, &str)],
+) -> Vec<(&'a str, &'static str, bool)> {
+    component
+        .description
+        .variables
         .iter()
         .filter_map(|v| {
+            let name = v.name.as_str();
             let kind = match v.causality {
-                Causality::Input => "input",
-                Causality::Output => "output",
-                Causality::Parameter => "parameter",
+                Causality::Input if wired.iter().any(|w| w.2 == component.name && w.1 == name) => {
+                    "input"
+                }
+                Causality::Output if wired.iter().any(|w| w.0 == component.name && w.1 == name) => {
+                    "output"
+                }
                 _ => return None,
             };
-            Some((v.name.as_str(), kind, matches!(v.value, Value::Real { .. })))
+            Some((name, kind, matches!(v.value, Value::Real { .. })))
         })
         .collect()
 }
@@ -113,6 +125,7 @@ pub fn system_structure(
         ],
     )?;
     start(&mut w, "ssd:System", &[("name", name)])?;
+    let wired = connections(components);
     start(&mut w, "ssd:Elements", &[])?;
     for c in components {
         start(
@@ -125,7 +138,7 @@ pub fn system_structure(
             ],
         )?;
         start(&mut w, "ssd:Connectors", &[])?;
-        for (var, kind, real) in connectors(c.description) {
+        for (var, kind, real) in connectors(c, &wired) {
             start(&mut w, "ssd:Connector", &[("name", var), ("kind", kind)])?;
             empty(&mut w, if real { "ssc:Real" } else { "ssc:Boolean" }, &[])?;
             end(&mut w, "ssd:Connector")?;
@@ -160,7 +173,7 @@ pub fn system_structure(
     }
     end(&mut w, "ssd:Elements")?;
     start(&mut w, "ssd:Connections", &[])?;
-    for (from, var, to) in connections(components) {
+    for &(from, var, to) in &wired {
         empty(
             &mut w,
             "ssd:Connection",

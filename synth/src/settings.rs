@@ -80,7 +80,7 @@ impl Default for Settings {
             omega_n: 20.0,
             objective: Objective::ActuatorBound,
             lmi_margin: 1e-3,
-            decay_rate: 0.1,
+            decay_rate: 2.0,
             regularization: 1e-3,
             state_scale: [0.04, 0.04, 0.1, 0.2],
             u_max: 1.5,

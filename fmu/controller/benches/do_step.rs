@@ -83,6 +83,15 @@ criterion_group!(benches, bench);
 criterion_main!(benches, gains);
 
 fn bench_gains(c: &mut Criterion) {
+    let mut inst = initialized();
+    let mut k = 0u32;
+    c.bench_function("controller set inputs (new v) alone", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let v = 1.0 + f64::from(k % 4000) * 1e-3;
+            black_box(inst.set_real(&INPUTS, &[0.01, -0.002, 0.03, 0.1, v]))
+        })
+    });
     let mut k = 0u32;
     c.bench_function("controller EMBEDDED.gains(v) alone", |b| {
         b.iter(|| {

@@ -1,0 +1,74 @@
+"""The paper's Figs. 2-12 from the built units, as PNG files.
+
+    .venv/bin/python tests/figures.py --dist dist --out dist/figures
+
+- Fig. 2: open-loop poles of A(v), v in [0, 10] m/s (from tests/reference.py);
+- Fig. 3: closed-loop eigenvalues of A(v) + B K(v) over the schedule's range, with
+  K(v) read from LPVController.fmu (sweep v, read k_* at a sample instant), the
+  damping sector (zeta) and the disc of radius r from dist/schedule.json "settings";
+- Figs. 4-12: tests A, B, C through the Gauss-Seidel master (tests/master.py):
+  roll angle, steering torque, velocity, gains;
+- worst_rate.png: the worst-rate run (not in the paper).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import plots  # noqa: E402
+import scenarios  # noqa: E402
+from master import ClosedLoop, reported_gains  # noqa: E402
+
+# Which paper figure each plot of each test is.
+PAPER_NUMBERS = {
+    "A": {"roll": 4},
+    "B": {"roll": 5, "torque": 6, "speed": 7, "gains": 8},
+    "C": {"roll": 9, "torque": 10, "speed": 11, "gains": 12},
+}
+OPEN_LOOP_SPEEDS = np.linspace(0.0, 10.0, 401)
+SWEEP_POINTS = 401
+
+
+def eigenvalue_figures(loop: ClosedLoop, schedule_json: Path, out: Path) -> list[Path]:
+    settings = json.loads(schedule_json.read_text())["settings"]
+    v_low, v_high, _ = scenarios.schedule_bounds(schedule_json)
+    speeds = np.linspace(v_low, v_high, SWEEP_POINTS)
+    gains, inside = reported_gains(loop.controller, speeds)
+    if not inside.all():
+        raise RuntimeError(f"LPVController says speeds {speeds[~inside]} are outside its schedule [{v_low}, {v_high}]")
+    return [
+        plots.open_loop_poles(out / "fig02_open_loop_poles.png", OPEN_LOOP_SPEEDS),
+        plots.closed_loop_eigenvalues(
+            out / "fig03_closed_loop_eigenvalues.png", speeds, gains, settings["zeta"], settings["r"]
+        ),
+    ]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--dist", type=Path, default=Path(__file__).resolve().parent.parent / "dist")
+    parser.add_argument("--out", type=Path, help="folder for the PNG files (default: DIST/figures)")
+    args = parser.parse_args(argv)
+    out = args.out or args.dist / "figures"
+    schedule_json = args.dist / "schedule.json"
+
+    loop = ClosedLoop.from_dist(args.dist)
+    written = eigenvalue_figures(loop, schedule_json, out)
+    for name, numbers in PAPER_NUMBERS.items():
+        written += plots.scenario_figures(loop.run(scenarios.by_name(name)), out, numbers)
+    worst = loop.run(scenarios.by_name("worst-rate", schedule_json))
+    written.append(plots.worst_rate_overview(worst, out / "worst_rate.png"))
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
