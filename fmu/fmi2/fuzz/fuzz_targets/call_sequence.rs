@@ -1,0 +1,388 @@
+//! Random sequences of FMI calls with random arguments on one BicycleLPV
+//! instance, through the safe `fmi2::Instance` API (the C layer above it only
+//! converts pointers and catches panics).
+//!
+//! After every call:
+//! - nothing panicked, and the status is not `fmi2Fatal` (the C layer would
+//!   turn a panic into `fmi2Fatal`: either is a finding);
+//! - a refused call (`fmi2Error`) left the instance's FMU state bit-identical,
+//!   except that a failure inside the model may only switch the state to *error*;
+//! - every Real value and the time are finite numbers;
+//! - time moved only forwards, and only in `fmi2DoStep`, except through
+//!   reset, setup (which follows a reset) and restoring an FMU state;
+//! - what was set is what is read back; what was saved restores and
+//!   serializes bit-exactly; a corrupted or truncated serialized state is refused.
+//!
+//! At the end the instance must still reset and run normally.
+#![no_main]
+
+use arbitrary::Arbitrary;
+use bicycle::Bicycle;
+use fmi2::snapshot::Snapshot;
+use fmi2::{Fmi2Status, Instance, State};
+use fmi2_fuzz::{assert_recovers_after_reset, bytes, info, instance};
+use libfuzzer_sys::fuzz_target;
+
+/// The values that break careless numerical or bookkeeping code.
+const SPECIAL: [f64; 16] = [
+    0.0,
+    -0.0,
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::MAX,
+    f64::MIN,
+    f64::MIN_POSITIVE,
+    5e-324,
+    1e-300,
+    1e300,
+    -1e300,
+    1e155,
+    1e10,
+    -1e10,
+    f64::EPSILON,
+];
+
+/// A Real argument: mostly values an importer might send, sometimes any bits.
+#[derive(Arbitrary, Debug, Clone, Copy)]
+enum Real {
+    /// `k / 64`: ordinary values, exact in binary, of either sign.
+    Small(i16),
+    /// One of [`SPECIAL`].
+    Special(u8),
+    /// Any 64 bits (NaN payloads, subnormals, huge exponents).
+    Bits(u64),
+}
+
+impl Real {
+    fn get(self) -> f64 {
+        match self {
+            Real::Small(k) => f64::from(k) / 64.0,
+            Real::Special(i) => SPECIAL[usize::from(i) % SPECIAL.len()],
+            Real::Bits(b) => f64::from_bits(b),
+        }
+    }
+}
+
+/// A value reference: one that exists (when the type has any) or any number.
+#[derive(Arbitrary, Debug, Clone, Copy)]
+enum Vr {
+    Valid(u8),
+    Any(u32),
+}
+
+impl Vr {
+    fn get(self, count: usize) -> u32 {
+        match self {
+            Vr::Valid(i) if count > 0 => (usize::from(i) % count) as u32,
+            Vr::Valid(i) => u32::from(i),
+            Vr::Any(vr) => vr,
+        }
+    }
+}
+
+/// `currentCommunicationPoint`: the instance's time, near it, or anything.
+#[derive(Arbitrary, Debug, Clone, Copy)]
+enum Time {
+    Now,
+    NowPlus(Real),
+    At(Real),
+}
+
+#[derive(Arbitrary, Debug)]
+enum Call {
+    SetDebugLogging {
+        on: bool,
+        categories: Vec<String>,
+    },
+    SetupExperiment {
+        start: Real,
+        stop: Option<Real>,
+    },
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    GetReal(Vec<Vr>),
+    GetInteger(Vec<Vr>),
+    GetBoolean(Vec<Vr>),
+    GetString(Vec<Vr>),
+    SetReal(Vec<(Vr, Real)>),
+    SetInteger(Vec<(Vr, i32)>),
+    SetBoolean(Vec<(Vr, bool)>),
+    SetString(Vec<(Vr, Option<String>)>),
+    DoStep {
+        time: Time,
+        step: Real,
+    },
+    /// `fmi2GetFMUstate` into a new slot (at most [`SLOTS`] are kept).
+    GetFmuState,
+    /// `fmi2SetFMUstate` from a saved slot.
+    SetFmuState(u8),
+    /// Deserialize a saved slot's bytes with one byte XOR-ed with `xor`.
+    DeserializeCorrupted {
+        slot: u8,
+        at: u16,
+        xor: u8,
+    },
+    /// Deserialize a saved slot's bytes cut to `len` bytes.
+    DeserializeTruncated {
+        slot: u8,
+        len: u16,
+    },
+}
+
+const SLOTS: usize = 4;
+const MAX_CALLS: usize = 64;
+
+fuzz_target!(|calls: Vec<Call>| {
+    let mut instance = instance();
+    let mut saved: Vec<Snapshot> = Vec::new();
+    for call in calls.iter().take(MAX_CALLS) {
+        let before = instance.snapshot();
+        let status = apply(&mut instance, &mut saved, call);
+        check(&instance, &before, call, status);
+    }
+    assert_recovers_after_reset(&mut instance);
+});
+
+/// Makes the call, checking what only the call itself can know (values read
+/// back, round trips); returns its status.
+fn apply(instance: &mut Instance<Bicycle>, saved: &mut Vec<Snapshot>, call: &Call) -> Fmi2Status {
+    let table = &info().table;
+    match call {
+        Call::SetDebugLogging { on, categories } => {
+            instance.set_debug_logging(*on, categories.iter().map(String::as_str))
+        }
+        Call::SetupExperiment { start, stop } => {
+            instance.setup_experiment(start.get(), stop.map(Real::get))
+        }
+        Call::EnterInitializationMode => instance.enter_initialization_mode(),
+        Call::ExitInitializationMode => instance.exit_initialization_mode(),
+        Call::Terminate => instance.terminate(),
+        Call::Reset => instance.reset(),
+        Call::GetReal(vrs) => {
+            let vrs: Vec<u32> = vrs.iter().map(|v| v.get(table.real.len())).collect();
+            let mut out = vec![f64::NAN; vrs.len()];
+            let status = instance.get_real(&vrs, &mut out);
+            if status == Fmi2Status::Ok {
+                let stored = instance.snapshot().values.real;
+                for (vr, x) in vrs.iter().zip(&out) {
+                    assert_eq!(x.to_bits(), stored[*vr as usize].to_bits());
+                }
+            }
+            status
+        }
+        Call::GetInteger(vrs) => {
+            let vrs: Vec<u32> = vrs.iter().map(|v| v.get(table.integer.len())).collect();
+            instance.get_integer(&vrs, &mut vec![0; vrs.len()])
+        }
+        Call::GetBoolean(vrs) => {
+            let vrs: Vec<u32> = vrs.iter().map(|v| v.get(table.boolean.len())).collect();
+            instance.get_boolean(&vrs, &mut vec![false; vrs.len()])
+        }
+        Call::GetString(vrs) => {
+            let vrs: Vec<u32> = vrs.iter().map(|v| v.get(table.string.len())).collect();
+            match instance.get_string(&vrs) {
+                Ok(strings) => {
+                    assert_eq!(strings.len(), vrs.len());
+                    Fmi2Status::Ok
+                }
+                Err(status) => status,
+            }
+        }
+        Call::SetReal(pairs) => {
+            let vrs: Vec<u32> = pairs.iter().map(|(v, _)| v.get(table.real.len())).collect();
+            let values: Vec<f64> = pairs.iter().map(|(_, x)| x.get()).collect();
+            let status = instance.set_real(&vrs, &values);
+            if status == Fmi2Status::Ok {
+                // The last write to a value reference wins.
+                let stored = instance.snapshot().values.real;
+                for (i, vr) in vrs.iter().enumerate() {
+                    if !vrs[i + 1..].contains(vr) {
+                        assert_eq!(stored[*vr as usize].to_bits(), values[i].to_bits());
+                    }
+                }
+            }
+            status
+        }
+        Call::SetInteger(pairs) => {
+            let vrs: Vec<u32> = pairs
+                .iter()
+                .map(|(v, _)| v.get(table.integer.len()))
+                .collect();
+            let values: Vec<i32> = pairs.iter().map(|(_, x)| *x).collect();
+            instance.set_integer(&vrs, &values)
+        }
+        Call::SetBoolean(pairs) => {
+            let vrs: Vec<u32> = pairs
+                .iter()
+                .map(|(v, _)| v.get(table.boolean.len()))
+                .collect();
+            let values: Vec<bool> = pairs.iter().map(|(_, x)| *x).collect();
+            instance.set_boolean(&vrs, &values)
+        }
+        Call::SetString(pairs) => {
+            let vrs: Vec<u32> = pairs
+                .iter()
+                .map(|(v, _)| v.get(table.string.len()))
+                .collect();
+            let values: Vec<Option<&str>> = pairs.iter().map(|(_, s)| s.as_deref()).collect();
+            instance.set_string(&vrs, &values)
+        }
+        Call::DoStep { time, step } => {
+            let now = instance.time();
+            let t = match time {
+                Time::Now => now,
+                Time::NowPlus(dt) => now + dt.get(),
+                Time::At(t) => t.get(),
+            };
+            instance.do_step(t, step.get())
+        }
+        Call::GetFmuState => {
+            if instance.check(fmi2::Function::GetFmuState).is_err() {
+                return Fmi2Status::Error;
+            }
+            let snapshot = instance.snapshot();
+            // Every state an instance can save must serialize and come back bit-exactly.
+            let serialized = instance.serialize(&snapshot);
+            match instance.deserialize(&serialized) {
+                Ok(back) => assert_eq!(bytes(&back), bytes(&snapshot)),
+                Err(status) => panic!(
+                    "a saved state (state {:?}, time {}) does not deserialize: {status:?}",
+                    snapshot.state, snapshot.time
+                ),
+            }
+            if saved.len() == SLOTS {
+                saved.remove(0);
+            }
+            saved.push(snapshot);
+            Fmi2Status::Ok
+        }
+        Call::SetFmuState(slot) => {
+            let Some(snapshot) = pick(saved, *slot) else {
+                return Fmi2Status::Ok;
+            };
+            let status = instance.restore(snapshot);
+            if status == Fmi2Status::Ok {
+                assert_eq!(bytes(&instance.snapshot()), bytes(snapshot));
+            }
+            status
+        }
+        Call::DeserializeCorrupted { slot, at, xor } => {
+            let Some(snapshot) = pick(saved, *slot) else {
+                return Fmi2Status::Ok;
+            };
+            let mut serialized = instance.serialize(snapshot);
+            let at = usize::from(*at) % serialized.len();
+            serialized[at] ^= xor;
+            match instance.deserialize(&serialized) {
+                // FNV-1a changes with any single changed byte, so only xor 0 passes.
+                Ok(back) => {
+                    assert_eq!(*xor, 0, "byte {at} ^ {xor:#04x} was not detected");
+                    assert_eq!(bytes(&back), bytes(snapshot));
+                    Fmi2Status::Ok
+                }
+                Err(status) => status,
+            }
+        }
+        Call::DeserializeTruncated { slot, len } => {
+            let Some(snapshot) = pick(saved, *slot) else {
+                return Fmi2Status::Ok;
+            };
+            let serialized = instance.serialize(snapshot);
+            let len = usize::from(*len) % (serialized.len() + 1);
+            match instance.deserialize(&serialized[..len]) {
+                Ok(_) => {
+                    assert_eq!(
+                        len,
+                        serialized.len(),
+                        "a state cut to {len} bytes was accepted"
+                    );
+                    Fmi2Status::Ok
+                }
+                Err(status) => status,
+            }
+        }
+    }
+}
+
+fn pick(saved: &[Snapshot], slot: u8) -> Option<&Snapshot> {
+    (!saved.is_empty()).then(|| &saved[usize::from(slot) % saved.len()])
+}
+
+/// The invariants every call must keep, whatever it was and however it ended.
+fn check(instance: &Instance<Bicycle>, before: &Snapshot, call: &Call, status: Fmi2Status) {
+    let after = instance.snapshot();
+    assert!(
+        matches!(
+            status,
+            Fmi2Status::Ok | Fmi2Status::Warning | Fmi2Status::Error
+        ),
+        "{call:?} returned {status:?}"
+    );
+    assert_ne!(
+        instance.state(),
+        State::Fatal,
+        "{call:?} made the instance fatal"
+    );
+    assert!(
+        after.time.is_finite(),
+        "{call:?} left time at {}",
+        after.time
+    );
+    assert!(
+        after.values.real.iter().all(|x| x.is_finite()),
+        "{call:?} left a non-finite Real: {:?}",
+        after.values.real
+    );
+
+    if status == Fmi2Status::Error {
+        let model_failed = matches!(call, Call::DoStep { .. } | Call::ExitInitializationMode)
+            && after.state == State::Error;
+        let mut expected = before.clone();
+        if model_failed {
+            expected.state = State::Error;
+        }
+        assert_eq!(
+            bytes(&after),
+            bytes(&expected),
+            "the refused {call:?} changed the instance"
+        );
+        return;
+    }
+
+    match call {
+        Call::DoStep { step, .. } => assert!(
+            after.time >= before.time,
+            "doStep(h = {}) moved time backwards from {} to {}",
+            step.get(),
+            before.time,
+            after.time
+        ),
+        Call::Reset | Call::SetupExperiment { .. } | Call::SetFmuState(_) => {}
+        _ => assert_eq!(
+            after.time.to_bits(),
+            before.time.to_bits(),
+            "{call:?} changed the time"
+        ),
+    }
+    let reads_only = matches!(
+        call,
+        Call::GetReal(_)
+            | Call::GetInteger(_)
+            | Call::GetBoolean(_)
+            | Call::GetString(_)
+            | Call::GetFmuState
+            | Call::DeserializeCorrupted { .. }
+            | Call::DeserializeTruncated { .. }
+            | Call::SetDebugLogging { .. }
+    );
+    if reads_only {
+        assert_eq!(
+            bytes(&after),
+            bytes(before),
+            "{call:?} changed the instance"
+        );
+    }
+}

@@ -1,0 +1,90 @@
+//! Bytes from the fuzzer as a serialized FMU state of BicycleLPV.
+//!
+//! Each input is tried twice: as the whole buffer (exercising the envelope
+//! checks: magic, version, GUID, length, checksum) and as the payload inside a
+//! well-formed envelope (exercising the payload parser, which a random checksum
+//! would hide). Whatever the bytes, nothing may panic; a refused buffer leaves
+//! the instance as it was; an accepted one must be a state the instance could
+//! really have been in, and the instance must go on working from it.
+#![no_main]
+
+use fmi2::snapshot::Snapshot;
+use fmi2::{Fmi2Status, State};
+use fmi2_fuzz::{assert_recovers_after_reset, bytes, can_be_saved_in, envelope, info, instance};
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    check(data);
+    check(&envelope(data));
+});
+
+fn check(buffer: &[u8]) {
+    let info = info();
+    if let Ok(decoded) = Snapshot::decode(buffer, &info.guid, &info.table) {
+        // What decode accepts, encode writes back to something decode reads
+        // to the same bits.
+        let again = Snapshot::decode(&bytes(&decoded), &info.guid, &info.table)
+            .unwrap_or_else(|e| panic!("re-encoding an accepted state is refused: {e:?}"));
+        assert_eq!(bytes(&again), bytes(&decoded));
+    }
+
+    let mut instance = instance();
+    let before = bytes(&instance.snapshot());
+    let snapshot = match instance.deserialize(buffer) {
+        Err(status) => {
+            assert_eq!(status, Fmi2Status::Error);
+            assert_eq!(
+                bytes(&instance.snapshot()),
+                before,
+                "a refusal changed the instance"
+            );
+            return;
+        }
+        Ok(snapshot) => snapshot,
+    };
+
+    // Accepted: it must be a state some instance could have saved.
+    assert!(
+        can_be_saved_in(snapshot.state),
+        "accepted an FMU state in state {:?}, in which no state can be saved",
+        snapshot.state
+    );
+    assert!(snapshot.time.is_finite());
+    assert!(
+        !snapshot.stop_time.is_some_and(f64::is_nan),
+        "accepted a NaN stop time"
+    );
+    assert!(snapshot.values.real.iter().all(|x| x.is_finite()));
+
+    assert_eq!(instance.restore(&snapshot), Fmi2Status::Ok);
+    assert_eq!(bytes(&instance.snapshot()), bytes(&snapshot));
+    if instance.state() == State::StepComplete {
+        // A step from the restored state either works or is refused cleanly.
+        let t = instance.time();
+        match instance.do_step(t, 0.01) {
+            Fmi2Status::Ok => {
+                assert!(instance.time() >= t);
+                assert!(instance
+                    .snapshot()
+                    .values
+                    .real
+                    .iter()
+                    .all(|x| x.is_finite()));
+            }
+            Fmi2Status::Error => {
+                assert!(matches!(
+                    instance.state(),
+                    State::Error | State::StepComplete
+                ));
+                assert!(instance
+                    .snapshot()
+                    .values
+                    .real
+                    .iter()
+                    .all(|x| x.is_finite()));
+            }
+            other => panic!("doStep after restore returned {other:?}"),
+        }
+    }
+    assert_recovers_after_reset(&mut instance);
+}

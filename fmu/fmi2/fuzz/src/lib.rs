@@ -1,0 +1,87 @@
+//! What both fuzz targets share: a BicycleLPV instance made through the safe
+//! API, the exact byte form of a snapshot, and the FMU-state envelope.
+
+use bicycle::Bicycle;
+use fmi2::abi::{Fmi2CallbackFunctions, FMI2_CO_SIMULATION};
+use fmi2::snapshot::Snapshot;
+use fmi2::{Fmi2Status, Instance, InstantiateArgs, Model, ModelInfo, State};
+
+/// BicycleLPV's process-wide description (GUID and value-reference table).
+pub fn info() -> &'static ModelInfo {
+    match Bicycle::info() {
+        Ok(info) => info,
+        Err(why) => panic!("BicycleLPV's description is invalid: {why}"),
+    }
+}
+
+/// A fresh instance, in state *instantiated*. No logger: messages are still
+/// formatted by the refusing code, but go nowhere.
+pub fn instance() -> Box<Instance<Bicycle>> {
+    let callbacks = Fmi2CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
+    let args = InstantiateArgs {
+        instance_name: Some("fuzz"),
+        fmu_type: FMI2_CO_SIMULATION,
+        guid: Some(&info().guid),
+        resource_location: None,
+        callbacks: Some(callbacks),
+        logging_on: false,
+    };
+    match Instance::<Bicycle>::instantiate(args) {
+        Some(instance) => instance,
+        None => panic!("instantiating BicycleLPV with its own GUID failed"),
+    }
+}
+
+/// The snapshot's serialized bytes: equal bytes mean bit-identical snapshots
+/// (unlike `==` on `f64`, which fails for NaN and ignores the sign of zero).
+pub fn bytes(snapshot: &Snapshot) -> Vec<u8> {
+    snapshot.encode(&info().guid)
+}
+
+/// `payload` wrapped the way `Snapshot::encode` wraps its payload: magic,
+/// format version, BicycleLPV's GUID, length, payload, FNV-1a checksum. Lets
+/// the fuzzer reach the payload parser, which a random checksum would hide.
+pub fn envelope(payload: &[u8]) -> Vec<u8> {
+    let guid = info().guid.as_bytes();
+    let mut out = Vec::with_capacity(payload.len() + guid.len() + 40);
+    out.extend(b"RDLSFMU\0");
+    out.extend(fmi2::snapshot::FORMAT_VERSION.to_le_bytes());
+    out.extend((guid.len() as u32).to_le_bytes());
+    out.extend(guid);
+    out.extend((payload.len() as u64).to_le_bytes());
+    out.extend(payload);
+    let sum = out.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    out.extend(sum.to_le_bytes());
+    out
+}
+
+/// Whether an instance can be in `state` when `fmi2GetFMUstate` is called,
+/// i.e. whether a genuine FMU state can hold it.
+pub fn can_be_saved_in(state: State) -> bool {
+    fmi2::Function::GetFmuState.allowed_states().contains(state)
+}
+
+/// Steps a reset instance through a short normal run: an instance that came
+/// out of any call sequence must be usable again after `fmi2Reset`.
+pub fn assert_recovers_after_reset(instance: &mut Instance<Bicycle>) {
+    assert_eq!(instance.reset(), Fmi2Status::Ok, "reset refused");
+    assert_eq!(instance.state(), State::Instantiated);
+    assert_eq!(instance.setup_experiment(0.0, None), Fmi2Status::Ok);
+    assert_eq!(instance.enter_initialization_mode(), Fmi2Status::Ok);
+    assert_eq!(instance.exit_initialization_mode(), Fmi2Status::Ok);
+    for k in 0..3 {
+        assert_eq!(
+            instance.do_step(f64::from(k) * 0.01, 0.01),
+            Fmi2Status::Ok,
+            "step {k} after reset"
+        );
+    }
+}
