@@ -1,6 +1,6 @@
 //! FMU state: a plain-data copy of an instance, and its versioned, checked byte form.
 
-use crate::state::State;
+use crate::state::{Function, State};
 use crate::values::{Table, Values};
 
 /// Everything needed to put an instance back where it was (no pointers).
@@ -106,9 +106,21 @@ impl Snapshot {
         }
         let state = State::from_u8(r.u8()?)
             .ok_or_else(|| err("the buffer holds an unknown instance state".into()))?;
+        // Only states in which fmi2GetFMUstate may be called can be in a genuine
+        // FMU state; restoring another (stepInProgress, fatal) would strand the
+        // instance where not even fmi2Reset is allowed.
+        if !Function::GetFmuState.allowed_states().contains(state) {
+            return Err(err(format!(
+                "the buffer holds the instance state {}, in which no FMU state can be saved",
+                state.name()
+            )));
+        }
         let time = r.f64()?;
         let has_stop = r.u8()? != 0;
         let stop = r.f64()?;
+        if has_stop && stop.is_nan() {
+            return Err(err("the buffer holds a NaN stop time".into()));
+        }
         let real = r.count(table.real.len(), "Real")?;
         let real = (0..real).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
         let integer = r.count(table.integer.len(), "Integer")?;
@@ -266,6 +278,33 @@ mod tests {
         let back = Snapshot::decode(&bytes, "{g}", &table()).unwrap();
         assert_eq!(back, snapshot());
         assert_eq!(back.values.real[1].to_bits(), (-0.0f64).to_bits());
+    }
+
+    #[test]
+    fn refuses_states_no_instance_can_save_and_a_nan_stop_time() {
+        // Found by the `deserialize` fuzz target: a well-formed buffer in state
+        // stepInProgress was accepted and restored, after which every call but
+        // fmi2FreeInstance was refused, fmi2Reset included.
+        for state in [State::StepInProgress, State::Fatal] {
+            let mut s = snapshot();
+            s.state = state;
+            let why = Snapshot::decode(&s.encode("{g}"), "{g}", &table()).unwrap_err();
+            assert!(
+                why.0
+                    .contains(&format!("instance state {}, in which", state.name())),
+                "{why:?}"
+            );
+        }
+        for state in [State::Instantiated, State::Error, State::StepCanceled] {
+            let mut s = snapshot();
+            s.state = state;
+            assert!(Snapshot::decode(&s.encode("{g}"), "{g}", &table()).is_ok());
+        }
+        let mut s = snapshot();
+        s.stop_time = Some(f64::NAN);
+        assert!(Snapshot::decode(&s.encode("{g}"), "{g}", &table()).is_err());
+        s.stop_time = Some(f64::INFINITY); // setupExperiment accepts it, so must this
+        assert!(Snapshot::decode(&s.encode("{g}"), "{g}", &table()).is_ok());
     }
 
     #[test]
