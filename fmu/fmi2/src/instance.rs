@@ -502,7 +502,9 @@ impl<M: Model> Instance<M> {
                 &format!("communicationStepSize is {step}; it must be a finite number > 0"),
             );
         }
-        let tolerance = TIME_RELATIVE_TOLERANCE * self.time.abs().max(step);
+        // At most half a step, so that an accepted step never ends before the
+        // instance's time (at t = 1e10 the relative tolerance alone is 10 s).
+        let tolerance = (TIME_RELATIVE_TOLERANCE * self.time.abs().max(step)).min(0.5 * step);
         // Written so that a NaN time is refused too.
         let on_time = (time - self.time).abs() <= tolerance;
         if !on_time {
@@ -512,6 +514,12 @@ impl<M: Model> Instance<M> {
                     "currentCommunicationPoint is {time} but the instance is at {}",
                     self.time
                 ),
+            );
+        }
+        if !(time + step).is_finite() {
+            return self.refuse(
+                f,
+                &format!("the step from {time} by {step} ends beyond the finite numbers"),
             );
         }
         self.log
@@ -697,6 +705,36 @@ mod tests {
         );
         // A master that computes t = k·h drifts by ulps from the summed time: accepted.
         assert_eq!(i.do_step(0.5 + 1e-15, 0.5), Fmi2Status::Ok);
+    }
+
+    #[test]
+    fn a_step_never_ends_before_the_instance_time_nor_at_infinity() {
+        // Found while writing the call_sequence fuzz target's time invariant:
+        // at t = 1e10 the relative tolerance (1e-9) admitted a master 10 s
+        // behind, so doStep(1e10 - 10, 1) was accepted and moved the
+        // instance's time back to 1e10 - 9.
+        let mut i = testing::instance::<Integrator>();
+        assert_eq!(i.setup_experiment(1e10, None), Fmi2Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.do_step(1e10 - 10.0, 1.0), Fmi2Status::Error);
+        assert!(last_message(&i).contains("currentCommunicationPoint is 9999999990"));
+        assert_eq!((i.time(), i.state()), (1e10, State::StepComplete));
+        // Within half a step (and within the relative tolerance) is still accepted.
+        assert_eq!(i.do_step(1e10 - 0.25, 1.0), Fmi2Status::Ok);
+        assert_eq!(i.time(), 1e10 + 0.75);
+
+        // A time that would overflow is refused before the model steps, so the
+        // FMU state stays finite and can be serialized and read back.
+        let mut i = testing::instance::<Integrator>();
+        assert_eq!(i.setup_experiment(f64::MAX, None), Fmi2Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.do_step(f64::MAX, 1e300), Fmi2Status::Error);
+        assert!(last_message(&i).contains("ends beyond the finite numbers"));
+        assert_eq!((i.time(), i.state()), (f64::MAX, State::StepComplete));
+        let bytes = i.serialize(&i.snapshot());
+        assert!(i.deserialize(&bytes).is_ok());
     }
 
     #[test]
