@@ -184,22 +184,21 @@ pub struct Bicycle {
 }
 
 impl Bicycle {
-    /// The discretization for speed `v` and step `h`, recomputed only when either changes.
-    fn discretization(&mut self, v: f64, h: f64) -> &Discretization {
+    /// The discretization for speed `v` and step `h`, recomputed only when either
+    /// changes; `None` when `A(v) h` is too large to exponentiate (see
+    /// [`crate::discretization::MAX_EXPONENT_NORM`]).
+    fn discretization(&mut self, v: f64, h: f64) -> Option<&Discretization> {
         let stale = !matches!(&self.cache, Some(c) if c.v == v && c.h == h);
         if stale {
             let g = Matrix4x2::from_columns(&[plant::b_matrix(), plant::e_matrix()]);
-            let discretization = Discretization::new(&plant::a_matrix(v), &g, h);
+            let discretization = Discretization::checked(&plant::a_matrix(v), &g, h)?;
             self.cache = Some(Cached {
                 v,
                 h,
                 discretization,
             });
         }
-        match &self.cache {
-            Some(c) => &c.discretization,
-            None => unreachable!("the cache was filled above"),
-        }
+        self.cache.as_ref().map(|c| &c.discretization)
     }
 }
 
@@ -230,7 +229,13 @@ impl Model for Bicycle {
         let x = Vector4::new(r[vr::PHI], r[vr::DELTA], r[vr::PHI_DOT], r[vr::DELTA_DOT]);
         let u = Vector2::new(r[vr::T_DELTA], r[vr::T_PHI]);
         let v = r[vr::V];
-        let next = self.discretization(v, h).step(&x, &u);
+        let Some(discretization) = self.discretization(v, h) else {
+            return Err(ModelError::error(format!(
+                "cannot step from t = {time} with v = {v} and h = {h}: the matrix A(v)·h is beyond what the exact discretization can compute (1-norm above {:e})",
+                crate::discretization::MAX_EXPONENT_NORM
+            )));
+        };
+        let next = discretization.step(&x, &u);
         if !next.iter().all(|x| x.is_finite()) {
             return Err(ModelError::error(format!(
                 "the state left the finite numbers at t = {time} (v = {v}, h = {h}, T_delta = {}, T_phi = {}); it is left at its previous value",
@@ -245,5 +250,56 @@ impl Model for Bicycle {
 
     fn restore_state(&mut self, bytes: &[u8], _values: &Values) -> Option<()> {
         bytes.is_empty().then_some(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi2::abi::{Fmi2CallbackFunctions, FMI2_CO_SIMULATION};
+    use fmi2::{Fmi2Status, Instance, InstantiateArgs, State};
+
+    fn initialized() -> Box<Instance<Bicycle>> {
+        let guid = Bicycle::info().as_ref().unwrap().guid.clone();
+        let callbacks = Fmi2CallbackFunctions {
+            logger: None,
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: std::ptr::null_mut(),
+        };
+        let mut i = Instance::<Bicycle>::instantiate(InstantiateArgs {
+            instance_name: Some("test"),
+            fmu_type: FMI2_CO_SIMULATION,
+            guid: Some(&guid),
+            resource_location: None,
+            callbacks: Some(callbacks),
+            logging_on: false,
+        })
+        .unwrap();
+        assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+        i
+    }
+
+    #[test]
+    fn a_step_too_large_to_discretize_fails_instead_of_hanging() {
+        // Found by the deserialize fuzz target (an FMU state with v = -2.04e40);
+        // fmi2SetReal accepts the same speed, and doStep then never returned.
+        let mut i = initialized();
+        assert_eq!(
+            i.set_real(&[vr::V as u32], &[-2.0416942015256308e40]),
+            Fmi2Status::Ok
+        );
+        assert_eq!(i.do_step(0.0, 0.01), Fmi2Status::Error);
+        assert_eq!((i.state(), i.time()), (State::Error, 0.0));
+        let mut x = [f64::NAN; 4];
+        let states = [vr::PHI, vr::DELTA, vr::PHI_DOT, vr::DELTA_DOT].map(|r| r as u32);
+        assert_eq!(i.get_real(&states, &mut x), Fmi2Status::Ok);
+        assert_eq!(x, [0.0; 4], "the state is left at its previous value");
+        // A huge step at an ordinary speed fails the same way.
+        let mut i = initialized();
+        assert_eq!(i.do_step(0.0, 1e300), Fmi2Status::Error);
+        assert_eq!(i.state(), State::Error);
     }
 }
