@@ -21,6 +21,9 @@ from driver import Bicycle  # noqa: E402
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DIST = Path(os.environ.get("RIDERLESS_DIST", REPO_ROOT / "dist"))
 BICYCLE_FMU = DIST / "BicycleLPV.fmu"
+# Every FMU the generic tests (memcheck, concurrency) run: the controller joins
+# as "LPVController" once packaging builds it.
+FMU_NAMES = ["BicycleLPV"]
 BUILD_HINT = "build it first: `bash packaging/build.sh` (or `cargo run --release -p packaging`) in the repo root"
 
 

@@ -1,0 +1,95 @@
+"""Each FMU's life cycle, 1000 times, under valgrind memcheck: nothing lost, nothing invalid.
+
+`memcheck_harness.c` is a plain C importer (dlopen, no Python, no fmpy), compiled
+here with the system gcc. It instantiates, initializes, reads and writes every
+Real, steps, saves, serializes, deserializes and restores the FMU state,
+terminates or resets, and frees, logging through a variadic C logger. valgrind
+must report 0 bytes definitely or indirectly lost and 0 errors (invalid reads or
+writes, uses of uninitialised values, bad frees). "Still reachable" memory, the
+process-wide model description each library builds once, is not a leak.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+from fmpy import extract
+
+from conftest import BUILD_HINT, DIST, FMU_NAMES
+
+ITERATIONS = 1000
+HERE = Path(__file__).parent
+VALGRIND = [
+    "valgrind",
+    "--error-exitcode=99",
+    "--leak-check=full",
+    "--show-leak-kinds=definite,indirect",
+    "--errors-for-leak-kinds=definite,indirect",
+]
+
+
+def _tool(name: str) -> str:
+    path = shutil.which(name)
+    if path is None:
+        pytest.fail(f"{name} is not installed (tests/run.sh installs it on Debian)", pytrace=False)
+    return path
+
+
+@pytest.fixture(scope="module")
+def harness(tmp_path_factory) -> Path:
+    exe = tmp_path_factory.mktemp("memcheck") / "memcheck_harness"
+    subprocess.run(
+        [_tool("gcc"), "-std=c99", "-Wall", "-Wextra", "-Werror", "-O0", "-g",
+         "-o", str(exe), str(HERE / "memcheck_harness.c"), "-ldl"],
+        check=True,
+    )
+    return exe
+
+
+@pytest.fixture(scope="module")
+def unzipped(tmp_path_factory):
+    def unzip(name: str) -> Path:
+        fmu = DIST / f"{name}.fmu"
+        if not fmu.is_file():
+            pytest.fail(f"{fmu} does not exist: {BUILD_HINT}", pytrace=False)
+        return Path(extract(str(fmu), unzipdir=str(tmp_path_factory.mktemp(name))))
+
+    return unzip
+
+
+def _memcheck(harness: Path, *args: str) -> subprocess.CompletedProcess:
+    _tool("valgrind")
+    return subprocess.run([*VALGRIND, str(harness), *args], capture_output=True, text=True, timeout=600)
+
+
+def _lost_bytes(valgrind_output: str, kind: str) -> int:
+    if "All heap blocks were freed -- no leaks are possible" in valgrind_output:
+        return 0
+    match = re.search(rf"{kind} lost: ([\d,]+) bytes", valgrind_output)
+    assert match, f"no '{kind} lost' line in valgrind's output:\n{valgrind_output}"
+    return int(match.group(1).replace(",", ""))
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_thousand_life_cycles_lose_nothing_and_touch_nothing_invalid(harness, unzipped, name):
+    run = _memcheck(harness, "--iterations", str(ITERATIONS), str(unzipped(name)))
+    report = run.stdout + run.stderr
+    print(report)
+    assert f"{name}: {ITERATIONS} life cycles" in run.stdout, report
+    assert _lost_bytes(run.stderr, "definitely") == 0, report
+    assert _lost_bytes(run.stderr, "indirectly") == 0, report
+    assert re.search(r"ERROR SUMMARY: 0 errors", run.stderr), report
+    # 99 is valgrind's verdict (errors or leaks), 1 the harness's (an FMI call answered wrongly).
+    assert run.returncode == 0, report
+
+
+def test_the_memcheck_run_fails_on_a_definite_leak(harness, unzipped):
+    # The harness loses 64 bytes of its own: the same valgrind options must fail the run,
+    # or the test above could not fail either.
+    run = _memcheck(harness, "--iterations", "1", "--leak-on-purpose", str(unzipped(FMU_NAMES[0])))
+    assert run.returncode == 99, run.stdout + run.stderr
+    assert _lost_bytes(run.stderr, "definitely") == 64, run.stderr
