@@ -46,8 +46,12 @@ const SPECIAL: [f64; 16] = [
 /// A Real argument: mostly values an importer might send, sometimes any bits.
 #[derive(Arbitrary, Debug, Clone, Copy)]
 enum Real {
-    /// `k / 64`: ordinary values, exact in binary, of either sign.
-    Small(i16),
+    /// `k / 4`: ordinary values, exact in binary, of either sign; small so that
+    /// two of them (a time offset and a step) are often of the same size.
+    Small(i8),
+    /// `m · 10^e`: every order of magnitude from 1e-128 to 1e127 equally likely,
+    /// where random bits would hit most of them only rarely.
+    Scaled(i8, i8),
     /// One of [`SPECIAL`].
     Special(u8),
     /// Any 64 bits (NaN payloads, subnormals, huge exponents).
@@ -57,7 +61,8 @@ enum Real {
 impl Real {
     fn get(self) -> f64 {
         match self {
-            Real::Small(k) => f64::from(k) / 64.0,
+            Real::Small(k) => f64::from(k) / 4.0,
+            Real::Scaled(m, e) => f64::from(m) * 10f64.powi(i32::from(e)),
             Real::Special(i) => SPECIAL[usize::from(i) % SPECIAL.len()],
             Real::Bits(b) => f64::from_bits(b),
         }
@@ -132,13 +137,36 @@ enum Call {
     },
 }
 
+/// Where the sequence starts: most interesting calls need an initialized
+/// instance, which would otherwise cost the fuzzer three well-chosen calls.
+#[derive(Arbitrary, Debug)]
+enum Start {
+    Instantiated,
+    Initialized { start: Real, stop: Option<Real> },
+}
+
+#[derive(Arbitrary, Debug)]
+struct Input {
+    start: Start,
+    calls: Vec<Call>,
+}
+
 const SLOTS: usize = 4;
 const MAX_CALLS: usize = 64;
 
-fuzz_target!(|calls: Vec<Call>| {
+fuzz_target!(|input: Input| {
+    let mut calls = match input.start {
+        Start::Instantiated => vec![],
+        Start::Initialized { start, stop } => vec![
+            Call::SetupExperiment { start, stop },
+            Call::EnterInitializationMode,
+            Call::ExitInitializationMode,
+        ],
+    };
+    calls.extend(input.calls.into_iter().take(MAX_CALLS));
     let mut instance = instance();
     let mut saved: Vec<Snapshot> = Vec::new();
-    for call in calls.iter().take(MAX_CALLS) {
+    for call in &calls {
         let before = instance.snapshot();
         let status = apply(&mut instance, &mut saved, call);
         check(&instance, &before, call, status);
