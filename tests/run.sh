@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The project's test command: lint, Rust tests, build the FMUs, then drive them with real importers.
+# The project's test command: lint, Rust tests, a fuzz smoke, build the FMUs, then drive them with real importers.
 #
 #   bash tests/run.sh [extra pytest arguments]
 #
@@ -16,7 +16,10 @@ step() { printf '\n==> %s\n' "$*"; }
 # libopenblas-dev, libgfortran-12-dev: BLAS/LAPACK for the synthesis tool.
 # libtbb12, libatomic1, libstdc++6: needed by ecospy's libecosc.so and libcosimpy's libcosimc.so.
 # binutils: nm, used to check the FMU's exported symbols.
-DEBIAN_PACKAGES=(libopenblas-dev libgfortran-12-dev libtbb12 libatomic1 libstdc++6 binutils)
+# valgrind, gcc, libc6-dev: tests/test_memcheck.py compiles its C harness and runs it under memcheck.
+# g++: libfuzzer-sys compiles libFuzzer (C++) for the fuzz smoke.
+DEBIAN_PACKAGES=(libopenblas-dev libgfortran-12-dev libtbb12 libatomic1 libstdc++6 binutils
+    valgrind gcc libc6-dev g++)
 # Debian's python3.11 needs python3.11-venv for `python3.11 -m venv` (ensurepip).
 if ! python3.11 -c 'import ensurepip' >/dev/null 2>&1; then
     DEBIAN_PACKAGES+=(python3.11-venv)
@@ -57,6 +60,31 @@ cargo clippy --workspace --all-targets -- -D warnings
 cargo clippy -p bicycle --features fmu-export --all-targets -- -D warnings
 step "cargo test"
 cargo test --workspace
+
+# --------------------------------------------------------------------------- fuzz smoke
+# A short run of each cargo-fuzz target (fmu/fmi2/fuzz), seeded with the committed corpus
+# (which holds every input that once failed); new inputs go to a temporary directory so the
+# checkout stays clean, failing ones to fmu/fmi2/fuzz/artifacts/. `-s none`: the targets run
+# safe Rust only, so AddressSanitizer would find nothing there and costs ~40 s of build
+# (leaks through the C ABI are test_memcheck.py's job). A long run, growing the corpus
+# (from fmu/fmi2/fuzz):  cargo +nightly fuzz run -O call_sequence -- -max_total_time=600 -timeout=10
+FUZZ_SECONDS="${FUZZ_SECONDS:-20}"
+if cargo +nightly --version >/dev/null 2>&1; then
+    if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
+        step "installing cargo-fuzz"
+        cargo install --locked cargo-fuzz
+    fi
+    fuzz_scratch="$(mktemp -d)"
+    for target in deserialize call_sequence; do
+        step "fuzz smoke: $target for ${FUZZ_SECONDS} s"
+        mkdir -p "$fuzz_scratch/$target"
+        (cd fmu/fmi2/fuzz && cargo +nightly fuzz run -O -s none "$target" "$fuzz_scratch/$target" "corpus/$target" \
+            -- -max_total_time="$FUZZ_SECONDS" -timeout=10)
+    done
+    rm -rf "$fuzz_scratch"
+else
+    step "fuzz smoke SKIPPED: no nightly toolchain (install it with: rustup toolchain install nightly)"
+fi
 
 # --------------------------------------------------------------------------- build the FMUs
 if [[ -f packaging/build.sh ]]; then
