@@ -6,7 +6,8 @@ Real, steps, saves, serializes, deserializes and restores the FMU state,
 terminates or resets, and frees, logging through a variadic C logger. valgrind
 must report 0 bytes definitely or indirectly lost and 0 errors (invalid reads or
 writes, uses of uninitialised values, bad frees). "Still reachable" memory, the
-process-wide model description each library builds once, is not a leak.
+process-wide model description each library builds once, is not a leak, but it
+must be the same after 1 and after 1000 life cycles.
 """
 
 from __future__ import annotations
@@ -66,6 +67,12 @@ def _memcheck(harness: Path, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run([*VALGRIND, str(harness), *args], capture_output=True, text=True, timeout=600)
 
 
+def _in_use_at_exit(valgrind_output: str) -> int:
+    match = re.search(r"in use at exit: ([\d,]+) bytes", valgrind_output)
+    assert match, f"no 'in use at exit' line in valgrind's output:\n{valgrind_output}"
+    return int(match.group(1).replace(",", ""))
+
+
 def _lost_bytes(valgrind_output: str, kind: str) -> int:
     if "All heap blocks were freed -- no leaks are possible" in valgrind_output:
         return 0
@@ -85,6 +92,12 @@ def test_thousand_life_cycles_lose_nothing_and_touch_nothing_invalid(harness, un
     assert re.search(r"ERROR SUMMARY: 0 errors", run.stderr), report
     # 99 is valgrind's verdict (errors or leaks), 1 the harness's (an FMI call answered wrongly).
     assert run.returncode == 0, report
+    # What is still reachable at exit (the description each library builds once) must not
+    # grow with the number of life cycles: memory kept per instance in a live global is a
+    # leak valgrind does not call one.
+    once = _memcheck(harness, "--iterations", "1", str(unzipped(name)))
+    assert once.returncode == 0, once.stdout + once.stderr
+    assert _in_use_at_exit(run.stderr) == _in_use_at_exit(once.stderr), report
 
 
 def test_the_memcheck_run_fails_on_a_definite_leak(harness, unzipped):
