@@ -54,6 +54,8 @@ fi
 # --------------------------------------------------------------------------- Rust
 step "cargo fmt --check"
 cargo fmt --all -- --check
+# The fuzz crate is its own workspace (built by cargo-fuzz with nightly), so --all does not reach it.
+cargo fmt --manifest-path fmu/fmi2/fuzz/Cargo.toml --all -- --check
 step "cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 # The 44 exported C functions are generated only with each model's fmu-export feature.
