@@ -25,6 +25,8 @@ BICYCLE_FMU = DIST / "BicycleLPV.fmu"
 CONTROLLER_FMU = DIST / "LPVController.fmu"
 CLOSED_LOOP_SSP = DIST / "BicycleClosedLoop.ssp"
 SCHEDULE_JSON = DIST / "schedule.json"
+# Every FMU the generic tests (memcheck, concurrency) run.
+FMU_NAMES = ["BicycleLPV", "LPVController"]
 BUILD_HINT = "build it first: `bash packaging/build.sh` (or `cargo run --release -p packaging`) in the repo root"
 
 

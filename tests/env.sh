@@ -8,7 +8,10 @@ env_step() { printf '\n==> %s\n' "$*"; }
 # libopenblas-dev, libgfortran-12-dev: BLAS/LAPACK for the synthesis tool (Clarabel SDP).
 # libtbb12, libatomic1, libstdc++6: needed by ecospy's libecosc.so and libcosimpy's libcosimc.so.
 # binutils: nm, used to check the FMU's exported symbols.
-RIDERLESS_DEBIAN_PACKAGES=(libopenblas-dev libgfortran-12-dev libtbb12 libatomic1 libstdc++6 binutils)
+# valgrind, gcc, libc6-dev: tests/test_memcheck.py compiles its C harness and runs it under memcheck.
+# g++: libfuzzer-sys compiles libFuzzer (C++) for the fuzz smoke.
+RIDERLESS_DEBIAN_PACKAGES=(libopenblas-dev libgfortran-12-dev libtbb12 libatomic1 libstdc++6 binutils
+    valgrind gcc libc6-dev g++)
 # Debian's python3.11 needs python3.11-venv for `python3.11 -m venv` (ensurepip).
 if ! python3.11 -c 'import ensurepip' >/dev/null 2>&1; then
     RIDERLESS_DEBIAN_PACKAGES+=(python3.11-venv)

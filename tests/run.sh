@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The project's test command: lint, Rust tests, build the FMUs, then drive them with real importers.
+# The project's test command: lint, Rust tests, a fuzz smoke, build the FMUs, then drive them with real importers.
 #
 #   bash tests/run.sh [extra pytest arguments]
 #
@@ -18,10 +18,37 @@ source tests/env.sh
 # --------------------------------------------------------------------------- Rust
 step "cargo fmt --check"
 cargo fmt --all -- --check
+# The fuzz crate is its own workspace (built by cargo-fuzz with nightly), so --all does not reach it.
+cargo fmt --manifest-path fmu/fmi2/fuzz/Cargo.toml --all -- --check
 step "cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 step "cargo test"
 cargo test --workspace
+
+# --------------------------------------------------------------------------- fuzz smoke
+# A short run of each cargo-fuzz target (fmu/fmi2/fuzz), seeded with the committed corpus
+# (which holds every input that once failed); new inputs go to a temporary directory so the
+# checkout stays clean, failing ones to fmu/fmi2/fuzz/artifacts/. `-s none`: the targets run
+# safe Rust only, so AddressSanitizer would find nothing there and costs ~40 s of build
+# (leaks through the C ABI are test_memcheck.py's job). A long run, growing the corpus
+# (from fmu/fmi2/fuzz):  cargo +nightly fuzz run -O call_sequence -- -max_total_time=600 -timeout=10
+FUZZ_SECONDS="${FUZZ_SECONDS:-20}"
+if cargo +nightly --version >/dev/null 2>&1; then
+    if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
+        step "installing cargo-fuzz"
+        cargo install --locked cargo-fuzz
+    fi
+    fuzz_scratch="$(mktemp -d)"
+    for target in deserialize call_sequence; do
+        step "fuzz smoke: $target for ${FUZZ_SECONDS} s"
+        mkdir -p "$fuzz_scratch/$target"
+        (cd fmu/fmi2/fuzz && cargo +nightly fuzz run -O -s none "$target" "$fuzz_scratch/$target" "corpus/$target" \
+            -- -max_total_time="$FUZZ_SECONDS" -timeout=10)
+    done
+    rm -rf "$fuzz_scratch"
+else
+    step "fuzz smoke SKIPPED: no nightly toolchain (install it with: rustup toolchain install nightly)"
+fi
 
 # --------------------------------------------------------------------------- build the FMUs
 if [[ -f packaging/build.sh ]]; then
