@@ -102,3 +102,14 @@ def new_bicycle(unzipdir, model_description):
     yield make
     for bike in reversed(made):
         bike.close()
+
+
+@pytest.fixture(scope="session")
+def units(tmp_path_factory):
+    """Every FMU of FMU_NAMES: name -> (unzip directory, model description), extracted once."""
+    extracted = {}
+    for name in FMU_NAMES:
+        path = built(DIST / f"{name}.fmu")
+        unzipdir = extract(str(path), unzipdir=str(tmp_path_factory.mktemp(name)))
+        extracted[name] = (Path(unzipdir), read_model_description(str(path)))
+    return extracted

@@ -1,6 +1,6 @@
 """The FMI 2.0 co-simulation state table, checked call by call through the C ABI.
 
-For every reachable state of a BicycleLPV instance and every one of the 44
+For every reachable state of an instance of each FMU and every one of the 44
 functions, the call is made with valid arguments. Where the standard allows it
 the call succeeds (or, for what the FMU declares it does not support, is refused
 with a reason); where it does not, it returns fmi2Error, logs a line naming the
@@ -9,15 +9,19 @@ and state-machine state -- is byte for byte what it was.
 
 The table below is written from the standard (FMI 2.0.4, section 4.2.4), not
 from the Rust code. stepInProgress, stepFailed, stepCanceled and fatal cannot
-be reached with this FMU (synchronous steps, no discard, no panics).
+be reached (synchronous steps, no discard, no panics), nor can `error` for
+LPVController (no input makes its step fail).
 """
 
 from __future__ import annotations
 
-from ctypes import CDLL, POINTER, byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
-from functools import cache
+from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
 
 import pytest
+
+from capi import fingerprint, raw
+from conftest import FMU_NAMES
+from driver import Bicycle as Unit
 
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
 
@@ -77,24 +81,13 @@ MODEL_EXCHANGE = [
 ]
 
 
-@cache
-def library(path: str) -> CDLL:
-    """A second handle on the loaded library: its function objects are ours to type,
-    so fmpy's own argtypes are left alone."""
-    return CDLL(path)
-
-
-def raw(bike, name, argtypes, *args) -> int:
-    """Calls `name` straight through ctypes and returns the raw fmi2Status."""
-    function = getattr(library(bike.fmu.dll._name), name)
-    function.argtypes = [c_void_p, *argtypes]
-    function.restype = c_int
-    return function(bike.fmu.component, *args)
+def first_input(bike) -> int:
+    return next(v.valueReference for v in bike.model_description.modelVariables if v.causality == "input")
 
 
 def call(bike, name) -> int:
-    """`name` with valid arguments for a BicycleLPV instance."""
-    vr = (c_uint * 1)(bike.vr["T_delta"])
+    """`name` with valid arguments for an instance (its first Real input as the variable)."""
+    vr = (c_uint * 1)(first_input(bike))
     reals = (c_double * 1)(0.0)
     ints = (c_int * 1)(0)
     strings = (c_char_p * 1)(b"")
@@ -193,22 +186,26 @@ def bring_to(bike, state: str) -> None:
     bike.initialized = False
 
 
-def fingerprint(bike) -> bytes:
-    saved = bike.fmu.getFMUstate()
-    try:
-        return bytes(bike.fmu.serializeFMUstate(saved))
-    finally:
-        bike.fmu.freeFMUstate(saved)
-
-
 def test_the_table_covers_all_44_functions():
     assert len(ALLOWED) + len(MODEL_EXCHANGE) + 4 == 44  # + GetTypesPlatform, GetVersion, Instantiate, FreeInstance
 
 
-@pytest.mark.parametrize("state", STATES)
+# (FMU, state) pairs: LPVController's error state cannot be reached, so it has no row.
+UNREACHABLE = {("LPVController", "error")}
+CASES = [(fmu, state) for fmu in FMU_NAMES for state in STATES if (fmu, state) not in UNREACHABLE]
+
+
+@pytest.mark.parametrize(("fmu", "state"), CASES)
 @pytest.mark.parametrize("function", sorted(ALLOWED) + MODEL_EXCHANGE)
-def test_state_table(new_bicycle, function, state):
-    bike = new_bicycle()
+def test_state_table(units, fmu, function, state):
+    bike = Unit(*units[fmu])
+    try:
+        check_state_table(bike, function, state)
+    finally:
+        bike.close()
+
+
+def check_state_table(bike, function, state):
     bring_to(bike, state)
     allowed, when_allowed = ALLOWED.get(function, (set(), ERROR))
     before = fingerprint(bike)

@@ -1,0 +1,208 @@
+"""Bad input to both FMUs through the C ABI: each gets fmi2Error (or NULL from
+fmi2Instantiate), a log line that names the problem and the value, and -- where
+there is an instance -- leaves its serialized FMU state byte for byte unchanged.
+
+The BicycleLPV-specific versions with trajectories are in test_bicycle_errors.py;
+these run every check on every FMU of FMU_NAMES and every variable it declares.
+"""
+
+from __future__ import annotations
+
+import math
+from ctypes import byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
+
+import pytest
+from fmpy.fmi2 import fmi2CallbackFunctions
+
+from capi import fingerprint, library, raw
+from conftest import FMU_NAMES
+from driver import Bicycle as Unit
+from driver import FmuLog, unique_instance_name
+
+ERROR = 3
+NON_FINITE = [math.nan, math.inf, -math.inf]
+
+
+def reals(model_description, *causalities):
+    return [v for v in model_description.modelVariables if v.type == "Real" and v.causality in causalities]
+
+
+def refused_without_change(unit, call, *fragments):
+    """`call()` returns fmi2Error, logs an error naming every fragment, and changes nothing."""
+    before = fingerprint(unit)
+    logged = len(unit.log())
+    assert call() == ERROR
+    messages = [r.message for r in unit.log()[logged:] if r.status >= ERROR]
+    assert any(all(f in m for f in fragments) for m in messages), (fragments, messages)
+    assert fingerprint(unit) == before
+
+
+def set_real(unit, vr, value):
+    return raw(unit, "fmi2SetReal", [c_void_p, c_size_t, c_void_p], (c_uint * 1)(vr), 1, (c_double * 1)(value))
+
+
+def initialized(unit):
+    unit.fmu.setupExperiment(startTime=0.0)
+    unit.fmu.enterInitializationMode()
+    unit.fmu.exitInitializationMode()
+    unit.initialized = True
+    return unit
+
+
+@pytest.fixture
+def new_unit(units):
+    made = []
+
+    def make(fmu):
+        made.append(Unit(*units[fmu]))
+        return made[-1]
+
+    yield make
+    for unit in made:
+        unit.close()
+
+
+def variable_cases(*causalities):
+    """(fmu, variable name) for every Real variable of those causalities in every FMU."""
+    from conftest import DIST
+    from fmpy import read_model_description
+
+    cases = []
+    for fmu in FMU_NAMES:
+        path = DIST / f"{fmu}.fmu"
+        if path.is_file():  # a missing FMU fails through the `units` fixture instead
+            cases += [(fmu, v.name) for v in reals(read_model_description(str(path)), *causalities)]
+    return cases
+
+
+@pytest.mark.parametrize("value", NON_FINITE, ids=["nan", "inf", "-inf"])
+@pytest.mark.parametrize(("fmu", "name"), variable_cases("input", "parameter"))
+def test_non_finite_values_are_refused_for_every_real_input_and_parameter(new_unit, fmu, name, value):
+    unit = new_unit(fmu)
+    vr = unit.vr[name]
+    refused_without_change(unit, lambda: set_real(unit, vr, value), "fmi2SetReal", f"'{name}'", "finite")
+    variability = next(v.variability for v in unit.model_description.modelVariables if v.name == name)
+    if variability != "fixed":  # inputs and tunable parameters may be set between steps too
+        initialized(unit)
+        refused_without_change(unit, lambda: set_real(unit, vr, value), "fmi2SetReal", f"'{name}'", "finite")
+
+
+@pytest.mark.parametrize(("fmu", "name"), variable_cases("output", "parameter"))
+def test_outputs_and_fixed_parameters_cannot_be_set_after_initialization(new_unit, fmu, name):
+    unit = initialized(new_unit(fmu))
+    variable = next(v for v in unit.model_description.modelVariables if v.name == name)
+    if variable.variability == "tunable":
+        assert set_real(unit, unit.vr[name], float(variable.start)) == 0
+        return
+    refused_without_change(
+        unit, lambda: set_real(unit, unit.vr[name], 0.5), "fmi2SetReal", f"cannot set '{name}'", "stepComplete"
+    )
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+@pytest.mark.parametrize("function", ["fmi2GetReal", "fmi2SetReal", "fmi2GetInteger", "fmi2SetInteger",
+                                      "fmi2GetBoolean", "fmi2SetBoolean", "fmi2GetString", "fmi2SetString"])
+def test_unknown_value_references_and_null_arrays_are_refused(new_unit, fmu, function):
+    unit = initialized(new_unit(fmu))
+    kind = function.removeprefix("fmi2Get").removeprefix("fmi2Set")
+    count = sum(1 for v in unit.model_description.modelVariables if v.type == kind)
+    buffer = (c_double * 2)(0.0, 0.0) if kind == "Real" else (c_void_p * 2)() if kind == "String" else (c_int * 2)(0, 0)
+    if kind == "String" and function.startswith("fmi2Set"):
+        buffer = (c_char_p * 2)(b"", b"")
+    args = [c_void_p, c_size_t, c_void_p]
+    refused_without_change(unit, lambda: raw(unit, function, args, (c_uint * 1)(count), 1, buffer),
+                           function, f"value reference {count} does not exist")
+    refused_without_change(unit, lambda: raw(unit, function, args, None, 1, buffer), function, "is NULL")
+    refused_without_change(unit, lambda: raw(unit, function, args, (c_uint * 1)(0), 1, None), function, "is NULL")
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+@pytest.mark.parametrize("h", [0.0, -0.01, math.nan, math.inf], ids=["zero", "negative", "nan", "inf"])
+def test_bad_step_sizes_are_refused(new_unit, fmu, h):
+    unit = initialized(new_unit(fmu))
+    step = lambda: raw(unit, "fmi2DoStep", [c_double, c_double, c_int], 0.0, h, 1)  # noqa: E731
+    refused_without_change(unit, step, "fmi2DoStep", "communicationStepSize")
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+@pytest.mark.parametrize("t", [0.02, -0.01, math.nan])
+def test_a_step_not_from_the_current_time_is_refused(new_unit, fmu, t):
+    unit = initialized(new_unit(fmu))
+    step = lambda: raw(unit, "fmi2DoStep", [c_double, c_double, c_int], t, 0.01, 1)  # noqa: E731
+    refused_without_change(unit, step, "fmi2DoStep", "currentCommunicationPoint", "the instance is at 0")
+
+
+# --------------------------------------------------------------------------- fmi2Instantiate
+
+
+def instantiate(units, fmu, name, guid=None, kind=1, resources=b"file:///tmp", callbacks=FmuLog.callbacks):
+    unzipdir, model_description = units[fmu]
+    lib = library(str(unzipdir / "binaries" / "linux64" / f"{fmu}.so"))
+    f = lib.fmi2Instantiate
+    f.argtypes = [c_char_p, c_int, c_char_p, c_char_p, c_void_p, c_int, c_int]
+    f.restype = c_void_p
+    guid = model_description.guid.encode() if guid is None else guid
+    component = f(name, kind, guid, resources, None if callbacks is None else byref(callbacks), 0, 0)
+    return lib, component
+
+
+def free(lib, component):
+    lib.fmi2FreeInstance.argtypes = [c_void_p]
+    lib.fmi2FreeInstance.restype = None
+    lib.fmi2FreeInstance(component)
+
+
+def errors_of(name: str):
+    return [r.message for r in FmuLog.of(name) if r.status >= ERROR]
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_instantiate_refuses_a_wrong_guid_a_model_exchange_request_and_no_name(units, fmu):
+    name = unique_instance_name("bad-instantiate")
+    _, component = instantiate(units, fmu, name.encode(), guid=b"{not-this-one}")
+    assert component is None
+    assert any("fmuGUID '{not-this-one}' does not match" in m for m in errors_of(name)), errors_of(name)
+    name = unique_instance_name("bad-instantiate")
+    _, component = instantiate(units, fmu, name.encode(), kind=0)
+    assert component is None
+    assert any("fmi2ModelExchange" in m for m in errors_of(name)), errors_of(name)
+    for no_name in (None, b""):
+        before = len(FmuLog.records)
+        _, component = instantiate(units, fmu, no_name)
+        assert component is None
+        assert any("instanceName is NULL or empty" in r.message for r in FmuLog.records[before:])
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+@pytest.mark.parametrize("resources", [b"file:///tmp/my%20fmu/resources", b"file:/tmp/a b", None, b"http://x/y"],
+                         ids=["percent-encoded", "space", "null", "not-a-file-uri"])
+def test_any_resource_location_instantiates(units, fmu, resources):
+    # The models need no resources: a missing or odd location is at most a warning.
+    name = unique_instance_name("resources")
+    lib, component = instantiate(units, fmu, name.encode(), resources=resources)
+    assert component is not None
+    free(lib, component)
+    warnings = [r.message for r in FmuLog.of(name) if r.status == 1]
+    assert (resources == b"http://x/y") == any("not a file: URI" in m for m in warnings), warnings
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_null_callbacks_give_null_and_a_null_logger_still_runs(units, fmu):
+    _, component = instantiate(units, fmu, b"no-callbacks", callbacks=None)
+    assert component is None  # nobody to tell why: the standard makes callbacks mandatory
+    silent = fmi2CallbackFunctions()  # every pointer NULL, the logger included
+    lib, component = instantiate(units, fmu, b"no-logger", callbacks=silent)
+    assert component is not None
+    for function, argtypes, args in [
+        ("fmi2SetupExperiment", [c_int, c_double, c_double, c_int, c_double], (0, 0.0, 0.0, 0, 0.0)),
+        ("fmi2EnterInitializationMode", [], ()),
+        ("fmi2ExitInitializationMode", [], ()),
+        ("fmi2DoStep", [c_double, c_double, c_int], (0.0, 0.01, 1)),
+        ("fmi2DoStep", [c_double, c_double, c_int], (5.0, 0.01, 1)),  # refused, with nobody to log to
+    ]:
+        f = getattr(lib, function)
+        f.argtypes = [c_void_p, *argtypes]
+        f.restype = c_int
+        status = f(component, *args)
+        assert status == (ERROR if args[:1] == (5.0,) else 0), function
+    free(lib, component)
