@@ -206,3 +206,91 @@ def test_null_callbacks_give_null_and_a_null_logger_still_runs(units, fmu):
         status = f(component, *args)
         assert status == (ERROR if args[:1] == (5.0,) else 0), function
     free(lib, component)
+
+
+# --------------------------------------------------------------------------- FMU state
+
+
+def serialized(unit) -> bytes:
+    return fingerprint(unit)
+
+
+def deserialize(unit, data: bytes) -> int:
+    handle = c_void_p()
+    args = [c_char_p, c_size_t, c_void_p]
+    status = raw(unit, "fmi2DeSerializeFMUstate", args, data, len(data), byref(handle))
+    if status == 0:
+        unit.fmu.freeFMUstate(handle)
+    return status
+
+
+def stepped(unit, steps: int):
+    for _ in range(steps):
+        unit.fmu.doStep(currentCommunicationPoint=unit.time, communicationStepSize=0.01)
+        unit.time += 0.01
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_a_state_resumes_bit_exactly_in_another_instance_and_after_reset(new_unit, fmu):
+    first_input = next(v for v in new_unit(fmu).model_description.modelVariables if v.causality == "input")
+    unit = initialized(new_unit(fmu))
+    unit.fmu.setReal([first_input.valueReference], [0.02])
+    stepped(unit, 7)
+    saved = serialized(unit)
+    stepped(unit, 5)
+    straight = serialized(unit)
+    for target in (new_unit(fmu), unit):
+        if target is unit:
+            target.fmu.reset()
+        state = target.fmu.deSerializeFMUstate(saved)
+        target.fmu.setFMUstate(state)
+        target.fmu.freeFMUstate(state)
+        target.time = 0.07
+        stepped(target, 5)
+        assert serialized(target) == straight
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_foreign_versioned_and_random_buffers_are_refused(new_unit, fmu):
+    unit = initialized(new_unit(fmu))
+    other = initialized(new_unit(next(name for name in FMU_NAMES if name != fmu) if len(FMU_NAMES) > 1 else fmu))
+    own = serialized(unit)
+    cases = {
+        "other FMU": serialized(other),
+        "other version": own[:8] + bytes([own[8] + 1]) + own[9:],
+        "random bytes": bytes((i * 151 + 7) % 256 for i in range(len(own))),
+        "truncated": own[:-1],
+    }
+    if other.model_description.guid == unit.model_description.guid:
+        del cases["other FMU"]
+    for what, data in cases.items():
+        logged = len(unit.log())
+        assert deserialize(unit, data) == ERROR, what
+        assert any("refused" in r.message for r in unit.log()[logged:]), what
+    assert deserialize(unit, own) == 0
+
+
+# --------------------------------------------------------------------------- logging
+
+
+def set_debug_logging(unit, on: bool, *categories: str) -> int:
+    names = (c_char_p * max(1, len(categories)))(*[c.encode() for c in categories])
+    return raw(unit, "fmi2SetDebugLogging", [c_int, c_size_t, c_void_p], int(on), len(categories), names)
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_debug_categories_switch_on_and_off_and_only_declared_ones_are_used(new_unit, fmu):
+    unit = initialized(new_unit(fmu))
+    declared = {getattr(c, "name", c) for c in unit.model_description.logCategories}
+    assert "logCalls" in declared
+    stepped(unit, 2)
+    assert not [r for r in unit.log() if r.category == "logCalls"], "debug categories start off"
+    assert set_debug_logging(unit, True, "logCalls") == 0
+    stepped(unit, 2)
+    calls = [r for r in unit.log() if r.category == "logCalls"]
+    assert [r.message for r in calls] == ["fmi2DoStep(t=0.02, h=0.01)", "fmi2DoStep(t=0.03, h=0.01)"]
+    assert set_debug_logging(unit, False, "logCalls") == 0
+    stepped(unit, 1)
+    assert len([r for r in unit.log() if r.category == "logCalls"]) == 2
+    refused_without_change(unit, lambda: set_debug_logging(unit, True, "logAll"), "unknown log category 'logAll'")
+    assert {r.category for r in unit.log()} <= declared
