@@ -358,6 +358,25 @@ pub struct Unit {
     pub display_units: Vec<DisplayUnit>,
 }
 
+impl Unit {
+    /// A unit with its SI decomposition and at most one display unit
+    /// `(name, factor)` (offset 0), the common case.
+    pub fn new(name: &str, base_unit: BaseUnit, display: Option<(&str, f64)>) -> Unit {
+        Unit {
+            name: name.to_owned(),
+            base_unit,
+            display_units: display
+                .map(|(n, factor)| DisplayUnit {
+                    name: n.to_owned(),
+                    factor,
+                    offset: 0.0,
+                })
+                .into_iter()
+                .collect(),
+        }
+    }
+}
+
 /// The `CoSimulation` element: identifier and capability flags.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CoSimulation {

@@ -5,31 +5,11 @@
 use bicycle::model::vr;
 use bicycle::Bicycle;
 use criterion::{criterion_group, criterion_main, Criterion};
-use fmi2::abi::{Fmi2CallbackFunctions, FMI2_CO_SIMULATION};
-use fmi2::{Fmi2Status, Instance, InstantiateArgs, Model};
+use fmi2::{Fmi2Status, Instance};
 use std::hint::black_box;
 
 fn initialized() -> Box<Instance<Bicycle>> {
-    let guid = match Bicycle::info() {
-        Ok(info) => info.guid.clone(),
-        Err(e) => panic!("invalid description: {e}"),
-    };
-    let callbacks = Fmi2CallbackFunctions {
-        logger: None,
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    };
-    let args = InstantiateArgs {
-        instance_name: Some("bench"),
-        fmu_type: FMI2_CO_SIMULATION,
-        guid: Some(&guid),
-        resource_location: None,
-        callbacks: Some(callbacks),
-        logging_on: false,
-    };
-    let Some(mut inst) = Instance::<Bicycle>::instantiate(args) else {
+    let Some(mut inst) = Instance::<Bicycle>::standalone("bench") else {
         panic!("instantiate failed")
     };
     assert_eq!(inst.set_real(&[vr::PHI as u32], &[0.01]), Fmi2Status::Ok);

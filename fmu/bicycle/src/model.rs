@@ -4,8 +4,8 @@ use crate::discretization::Discretization;
 use crate::plant;
 use fmi2::{Logger, Model, ModelError, Values};
 use model_description::{
-    BaseUnit, Causality as C, CoSimulation, DefaultExperiment, DisplayUnit, Initial,
-    ModelDescription, ScalarVariable, Unit, Variability as V,
+    BaseUnit, Causality as C, DefaultExperiment, Initial, ModelDescription, ScalarVariable, Unit,
+    Variability as V,
 };
 use nalgebra::{Matrix4x2, Vector2, Vector4};
 
@@ -81,18 +81,7 @@ fn variables() -> Vec<ScalarVariable> {
 
 fn units() -> Vec<Unit> {
     let deg = 180.0 / std::f64::consts::PI;
-    let unit = |name: &str, base: BaseUnit, display: Option<(&str, f64)>| Unit {
-        name: name.to_owned(),
-        base_unit: base,
-        display_units: display
-            .map(|(n, factor)| DisplayUnit {
-                name: n.to_owned(),
-                factor,
-                offset: 0.0,
-            })
-            .into_iter()
-            .collect(),
-    };
+    let unit = Unit::new;
     vec![
         unit(
             "N.m",
@@ -144,19 +133,7 @@ pub fn description() -> ModelDescription {
         author: "riderless".into(),
         version: env!("CARGO_PKG_VERSION").into(),
         generation_tool: concat!("riderless ", env!("CARGO_PKG_VERSION")).into(),
-        co_simulation: CoSimulation {
-            model_identifier: "BicycleLPV".into(),
-            needs_execution_tool: false,
-            can_handle_variable_communication_step_size: true,
-            can_interpolate_inputs: false,
-            max_output_derivative_order: 0,
-            can_run_asynchronuously: false,
-            can_be_instantiated_only_once_per_process: false,
-            can_not_use_memory_management_functions: true,
-            can_get_and_set_fmu_state: true,
-            can_serialize_fmu_state: true,
-            provides_directional_derivative: false,
-        },
+        co_simulation: fmi2::co_simulation("BicycleLPV"),
         unit_definitions: units(),
         log_categories: fmi2::log_categories(),
         default_experiment: Some(DefaultExperiment {
@@ -256,27 +233,10 @@ impl Model for Bicycle {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi2::abi::{Fmi2CallbackFunctions, FMI2_CO_SIMULATION};
-    use fmi2::{Fmi2Status, Instance, InstantiateArgs, State};
+    use fmi2::{Fmi2Status, Instance, State};
 
     fn initialized() -> Box<Instance<Bicycle>> {
-        let guid = Bicycle::info().as_ref().unwrap().guid.clone();
-        let callbacks = Fmi2CallbackFunctions {
-            logger: None,
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: std::ptr::null_mut(),
-        };
-        let mut i = Instance::<Bicycle>::instantiate(InstantiateArgs {
-            instance_name: Some("test"),
-            fmu_type: FMI2_CO_SIMULATION,
-            guid: Some(&guid),
-            resource_location: None,
-            callbacks: Some(callbacks),
-            logging_on: false,
-        })
-        .unwrap();
+        let mut i = Instance::<Bicycle>::standalone("test").unwrap();
         assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
         assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
         i

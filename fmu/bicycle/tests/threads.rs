@@ -7,8 +7,7 @@
 
 use bicycle::model::vr;
 use bicycle::Bicycle;
-use fmi2::abi::{Fmi2CallbackFunctions, FMI2_CO_SIMULATION};
-use fmi2::{Fmi2Status, Instance, InstantiateArgs, Model};
+use fmi2::{Fmi2Status, Instance};
 
 const THREADS: usize = 8;
 const STEPS: usize = 500;
@@ -17,26 +16,8 @@ const H: f64 = 0.002;
 /// Every Real after every step of worker `w`, as bits. The speed changes at
 /// every step, so each step computes a new discretization.
 fn run(w: usize) -> Vec<u64> {
-    let guid = match Bicycle::info() {
-        Ok(info) => info.guid.clone(),
-        Err(why) => panic!("{why}"),
-    };
-    let callbacks = Fmi2CallbackFunctions {
-        logger: None,
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    };
     let name = format!("worker-{w}");
-    let bike = Instance::<Bicycle>::instantiate(InstantiateArgs {
-        instance_name: Some(&name),
-        fmu_type: FMI2_CO_SIMULATION,
-        guid: Some(&guid),
-        resource_location: None,
-        callbacks: Some(callbacks),
-        logging_on: false,
-    });
+    let bike = Instance::<Bicycle>::standalone(&name);
     let Some(mut bike) = bike else {
         panic!("instantiating {name} failed");
     };

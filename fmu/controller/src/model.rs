@@ -5,8 +5,8 @@ use crate::schedule::Gains;
 use crate::EMBEDDED;
 use fmi2::{Logger, Model, ModelError, Values};
 use model_description::{
-    BaseUnit, Causality as C, CoSimulation, DefaultExperiment, DependencyKind as D, DisplayUnit,
-    ModelDescription, ScalarVariable, Unit, Variability as V,
+    BaseUnit, Causality as C, DefaultExperiment, DependencyKind as D, ModelDescription,
+    ScalarVariable, Unit, Variability as V,
 };
 
 /// Value references (the variable table below is the single declaration; these name its rows).
@@ -131,18 +131,7 @@ fn variables() -> Vec<ScalarVariable> {
 
 fn units() -> Vec<Unit> {
     let deg = 180.0 / std::f64::consts::PI;
-    let unit = |name: &str, base: BaseUnit, display: Option<(&str, f64)>| Unit {
-        name: name.to_owned(),
-        base_unit: base,
-        display_units: display
-            .map(|(n, factor)| DisplayUnit {
-                name: n.to_owned(),
-                factor,
-                offset: 0.0,
-            })
-            .into_iter()
-            .collect(),
-    };
+    let unit = Unit::new;
     let b = BaseUnit::default;
     vec![
         unit("rad", BaseUnit { rad: 1, ..b() }, Some(("deg", deg))),
@@ -207,19 +196,7 @@ pub fn description() -> ModelDescription {
         author: "riderless".into(),
         version: env!("CARGO_PKG_VERSION").into(),
         generation_tool: concat!("riderless ", env!("CARGO_PKG_VERSION")).into(),
-        co_simulation: CoSimulation {
-            model_identifier: "LPVController".into(),
-            needs_execution_tool: false,
-            can_handle_variable_communication_step_size: true,
-            can_interpolate_inputs: false,
-            max_output_derivative_order: 0,
-            can_run_asynchronuously: false,
-            can_be_instantiated_only_once_per_process: false,
-            can_not_use_memory_management_functions: true,
-            can_get_and_set_fmu_state: true,
-            can_serialize_fmu_state: true,
-            provides_directional_derivative: false,
-        },
+        co_simulation: fmi2::co_simulation("LPVController"),
         unit_definitions: units(),
         log_categories: fmi2::log_categories(),
         default_experiment: Some(DefaultExperiment {
@@ -382,27 +359,10 @@ impl Model for Controller {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi2::abi::{Fmi2CallbackFunctions, FMI2_CO_SIMULATION};
-    use fmi2::{Fmi2Status, Instance, InstantiateArgs};
+    use fmi2::{Fmi2Status, Instance};
 
     fn instance<M: Model>(start: f64) -> Box<Instance<M>> {
-        let guid = M::info().as_ref().map(|i| i.guid.clone()).unwrap();
-        let callbacks = Fmi2CallbackFunctions {
-            logger: None,
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: std::ptr::null_mut(),
-        };
-        let mut inst = Instance::<M>::instantiate(InstantiateArgs {
-            instance_name: Some("test"),
-            fmu_type: FMI2_CO_SIMULATION,
-            guid: Some(&guid),
-            resource_location: None,
-            callbacks: Some(callbacks),
-            logging_on: false,
-        })
-        .unwrap();
+        let mut inst = Instance::<M>::standalone("test").unwrap();
         assert_eq!(inst.setup_experiment(start, None), Fmi2Status::Ok);
         assert_eq!(inst.enter_initialization_mode(), Fmi2Status::Ok);
         inst

@@ -137,6 +137,26 @@ impl<M: Model> Instance<M> {
         }))
     }
 
+    /// An instance with this binary's GUID and no logger (messages are dropped):
+    /// for a model's own tests and benchmarks, which drive it without an importer.
+    pub fn standalone(instance_name: &str) -> Option<Box<Self>> {
+        let guid = M::info().as_ref().ok()?.guid.clone();
+        Self::instantiate(InstantiateArgs {
+            instance_name: Some(instance_name),
+            fmu_type: crate::abi::FMI2_CO_SIMULATION,
+            guid: Some(&guid),
+            resource_location: None,
+            callbacks: Some(Fmi2CallbackFunctions {
+                logger: None,
+                allocate_memory: None,
+                free_memory: None,
+                step_finished: None,
+                component_environment: std::ptr::null_mut(),
+            }),
+            logging_on: false,
+        })
+    }
+
     /// The state-machine check every function passes first.
     pub fn check(&self, f: Function) -> Result<(), Fmi2Status> {
         if f.allowed_states().contains(self.state) {

@@ -25,6 +25,6 @@ mod testing;
 pub use abi::Fmi2Status;
 pub use instance::{Instance, InstantiateArgs};
 pub use logging::{log_categories, Category, Logger};
-pub use model::{Model, ModelError, ModelInfo};
+pub use model::{co_simulation, Model, ModelError, ModelInfo};
 pub use state::{Function, State};
 pub use values::Values;

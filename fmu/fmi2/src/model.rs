@@ -2,7 +2,25 @@
 
 use crate::logging::Logger;
 use crate::values::{Table, Values};
-use model_description::ModelDescription;
+use model_description::{CoSimulation, ModelDescription};
+
+/// The `CoSimulation` element of every model on this layer: its capability flags
+/// are facts about the layer (what `Instance` and `ffi` implement), stated once.
+pub fn co_simulation(model_identifier: &str) -> CoSimulation {
+    CoSimulation {
+        model_identifier: model_identifier.to_owned(),
+        needs_execution_tool: false,
+        can_handle_variable_communication_step_size: true,
+        can_interpolate_inputs: false,
+        max_output_derivative_order: 0,
+        can_run_asynchronuously: false,
+        can_be_instantiated_only_once_per_process: false,
+        can_not_use_memory_management_functions: true,
+        can_get_and_set_fmu_state: true,
+        can_serialize_fmu_state: true,
+        provides_directional_derivative: false,
+    }
+}
 
 /// Why a model could not carry out a step or initialization.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,7 +4,7 @@
 use crate::abi::Fmi2CallbackFunctions;
 use crate::{Instance, InstantiateArgs, Logger, Model, ModelError, Values};
 use model_description::{
-    Causality as C, CoSimulation, Initial, ModelDescription, ScalarVariable, Variability as V,
+    Causality as C, Initial, ModelDescription, ScalarVariable, Variability as V,
 };
 
 pub(crate) const U: u32 = 0;
@@ -19,19 +19,7 @@ pub(crate) fn description(identifier: &str) -> ModelDescription {
         author: String::new(),
         version: "0".into(),
         generation_tool: "tests".into(),
-        co_simulation: CoSimulation {
-            model_identifier: identifier.into(),
-            needs_execution_tool: false,
-            can_handle_variable_communication_step_size: true,
-            can_interpolate_inputs: false,
-            max_output_derivative_order: 0,
-            can_run_asynchronuously: false,
-            can_be_instantiated_only_once_per_process: false,
-            can_not_use_memory_management_functions: true,
-            can_get_and_set_fmu_state: true,
-            can_serialize_fmu_state: true,
-            provides_directional_derivative: false,
-        },
+        co_simulation: crate::co_simulation(identifier),
         unit_definitions: vec![],
         log_categories: crate::log_categories(),
         default_experiment: None,
