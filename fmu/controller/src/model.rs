@@ -225,6 +225,9 @@ pub struct Controller {
     outside_schedule: bool,
     /// `(v, gains)` of the last evaluation: derived data, not FMU state.
     cached: Option<(f64, Gains)>,
+    /// Values were set since the last sample: the next sample instant must
+    /// evaluate the law again. Derived (true after a restore), not FMU state.
+    set_since_sample: bool,
 }
 
 impl Controller {
@@ -268,6 +271,7 @@ impl Controller {
             ));
         }
         self.outside_schedule = !gains.in_schedule;
+        self.set_since_sample = false;
         let r = &mut values.real;
         let command: f64 = (0..4).map(|i| gains.k[i] * r[vr::PHI + i]).sum();
         let t_max = r[vr::T_MAX];
@@ -304,6 +308,8 @@ impl Model for Controller {
         // In initialization mode the time is the start time, the first sample instant.
         if !self.started || self.is_sample_instant(time, Self::period(values)) {
             self.sample(values, time, log);
+        } else {
+            self.set_since_sample = true;
         }
     }
 
@@ -322,8 +328,9 @@ impl Model for Controller {
             ));
         }
         // Inputs are constant over the step, so every sample inside it sees the
-        // same inputs: evaluating once, at the last, gives the same command.
-        if self.samples_within(time, h, period) {
+        // same inputs: evaluating once, at the last, gives the same command; and
+        // if nothing was set since the last sample, that command is already out.
+        if self.set_since_sample && self.samples_within(time, h, period) {
             self.sample(values, time + h, log);
         }
         Ok(())
@@ -351,6 +358,7 @@ impl Model for Controller {
             warned_long_step: warned == 1,
             outside_schedule: outside == 1,
             cached: None,
+            set_since_sample: true,
         };
         Some(())
     }
