@@ -7,6 +7,8 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+include!("src/segment.rs");
+
 fn main() {
     if let Err(e) = run() {
         eprintln!("controller build: {e}");
@@ -57,6 +59,31 @@ fn run() -> Result<(), String> {
     .ok();
     for k in &schedule.k_bar {
         writeln!(out, "    [{}],", list(&mut k.iter().copied())).ok();
+    }
+    writeln!(
+        out,
+        "];\n/// Each segment's factored `Y(v)⁻¹` (see `segment.rs`).\npub const SEGMENTS: [crate::segment::Segment; {}] = [",
+        n - 1
+    )
+    .ok();
+    let rows =
+        |y: &nalgebra::Matrix4<f64>| -> [f64; 16] { std::array::from_fn(|i| y[(i / 4, i % 4)]) };
+    for (j, pair) in schedule.y.windows(2).enumerate() {
+        let segment = factor_segment(&rows(&pair[0]), &rows(&pair[1])).ok_or_else(|| {
+            format!(
+                "{}: Y is not positive definite on the segment [{}, {}] m/s",
+                path.display(),
+                schedule.v[j],
+                schedule.v[j + 1]
+            )
+        })?;
+        writeln!(
+            out,
+            "    crate::segment::Segment {{ p: [{}], lambda: [{}] }},",
+            list(&mut segment.p.iter().copied()),
+            list(&mut segment.lambda.iter().copied())
+        )
+        .ok();
     }
     let s = &schedule.settings;
     let settings = format!(

@@ -80,6 +80,15 @@ fn bench_gains(c: &mut Criterion) {
             black_box(controller::EMBEDDED.gains(black_box(v)))
         })
     });
+    // Side by side in one run (the machine is shared): the paper's order of
+    // evaluation, interpolate then Cholesky-solve, which `gains` replaces.
+    c.bench_function("controller EMBEDDED.gains_direct(v) alone", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let v = 1.0 + f64::from(k % 4000) * 1e-3;
+            black_box(controller::EMBEDDED.gains_direct(black_box(v)))
+        })
+    });
 }
 
 criterion_group!(gains, bench_gains);

@@ -1,6 +1,7 @@
 //! The embedded gain schedule and the paper's interpolation
 //! `K(v) = K_bar(v) Y(v)⁻¹`, with `Y` and `K_bar` linear in `v` between grid points.
 
+use crate::segment::Segment;
 use nalgebra::{Matrix4, RowVector4};
 
 /// A gain schedule as embedded at build time: grid speeds with `Y_j` and `K_bar_j`.
@@ -12,6 +13,8 @@ pub struct GainSchedule {
     pub y: &'static [[f64; 16]],
     /// `K_bar_j`.
     pub k_bar: &'static [[f64; 4]],
+    /// Per segment `[v_j, v_{j+1}]`, `Y(v)⁻¹` in factored form (computed at build time).
+    pub segments: &'static [Segment],
 }
 
 /// The gains for one speed, and whether that speed is inside the verified range.
@@ -29,8 +32,8 @@ impl GainSchedule {
         (self.v[0], self.v[self.v.len() - 1])
     }
 
-    /// `K(v)`: outside the range the speed is clamped to the nearest end.
-    pub fn gains(&self, v: f64) -> Gains {
+    /// The segment holding `v` (clamped to the range) and the position `s ∈ [0, 1]` in it.
+    fn locate(&self, v: f64) -> (bool, usize, f64) {
         let (lo, hi) = self.range();
         let in_schedule = (lo..=hi).contains(&v);
         let v = v.clamp(lo, hi);
@@ -40,17 +43,47 @@ impl GainSchedule {
             .partition_point(|&vj| vj <= v)
             .clamp(1, self.v.len() - 1)
             - 1;
-        let s = (v - self.v[j]) / (self.v[j + 1] - self.v[j]);
+        (
+            in_schedule,
+            j,
+            (v - self.v[j]) / (self.v[j + 1] - self.v[j]),
+        )
+    }
+
+    fn k_bar_at(&self, j: usize, s: f64) -> [f64; 4] {
+        let (b0, b1) = (&self.k_bar[j], &self.k_bar[j + 1]);
+        std::array::from_fn(|i| (1.0 - s) * b0[i] + s * b1[i])
+    }
+
+    /// `K(v) = K_bar(v) Y(v)⁻¹`; outside the range the speed is clamped to the nearest end.
+    ///
+    /// `Y(v)⁻¹ = P (I + sΛ)⁻¹ Pᵀ` from the segment's factored form, so a new speed
+    /// costs two 4×4 products and four independent divisions (see `segment.rs`);
+    /// [`GainSchedule::gains_direct`] is the same formula with a Cholesky solve.
+    pub fn gains(&self, v: f64) -> Gains {
+        let (in_schedule, j, s) = self.locate(v);
+        let k_bar = self.k_bar_at(j, s);
+        let Segment { p, lambda } = &self.segments[j];
+        let w: [f64; 4] = std::array::from_fn(|i| {
+            (0..4).map(|m| k_bar[m] * p[m * 4 + i]).sum::<f64>() / (1.0 + s * lambda[i])
+        });
+        let k = std::array::from_fn(|c| (0..4).map(|i| w[i] * p[c * 4 + i]).sum());
+        Gains { k, in_schedule }
+    }
+
+    /// `K(v)` as the paper forms it: interpolate `Y` and `K_bar`, solve `Y Kᵀ = K_barᵀ`
+    /// by Cholesky. The reference for [`GainSchedule::gains`].
+    pub fn gains_direct(&self, v: f64) -> Gains {
+        let (in_schedule, j, s) = self.locate(v);
         let y = Matrix4::from_row_slice(&self.y[j]) * (1.0 - s)
             + Matrix4::from_row_slice(&self.y[j + 1]) * s;
-        let k_bar = RowVector4::from_row_slice(&self.k_bar[j]) * (1.0 - s)
-            + RowVector4::from_row_slice(&self.k_bar[j + 1]) * s;
+        let k_bar = RowVector4::from(self.k_bar_at(j, s));
         // Y(v) is a convex combination of positive definite matrices, so Cholesky
-        // succeeds; K = K_bar Y⁻¹ is the solution of Y Kᵀ = K_barᵀ (Y symmetric).
-        let k = match y.cholesky() {
-            Some(chol) => chol.solve(&k_bar.transpose()),
-            None => y.lu().solve(&k_bar.transpose()).unwrap_or_default(),
-        };
+        // succeeds; zero gains would be the safe answer if it did not.
+        let k = y
+            .cholesky()
+            .map(|chol| chol.solve(&k_bar.transpose()))
+            .unwrap_or_default();
         Gains {
             k: [k[0], k[1], k[2], k[3]],
             in_schedule,
@@ -68,10 +101,15 @@ mod tests {
     const TWO_I: [f64; 16] = [
         2.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 2.0,
     ];
+    // Y from I to 2I: L = I, M = I, so P = I and Λ = [1, 1, 1, 1].
     const TOY: GainSchedule = GainSchedule {
         v: &[1.0, 2.0],
         y: &[I, TWO_I],
         k_bar: &[[1.0, 2.0, 3.0, 4.0], [4.0, 4.0, 4.0, 4.0]],
+        segments: &[Segment {
+            p: I,
+            lambda: [1.0; 4],
+        }],
     };
 
     fn close(a: [f64; 4], b: [f64; 4]) -> bool {
@@ -79,6 +117,13 @@ mod tests {
         a.iter()
             .zip(b)
             .all(|(x, y)| (x - y).abs() <= 1e-14 * y.abs().max(1.0))
+    }
+
+    #[test]
+    fn the_direct_solve_agrees_on_the_toy() {
+        for v in [1.0, 1.25, 1.5, 2.0] {
+            assert!(close(TOY.gains_direct(v).k, TOY.gains(v).k), "v = {v}");
+        }
     }
 
     #[test]
@@ -100,6 +145,35 @@ mod tests {
             "{k:?}"
         );
         // Interpolating K itself would give 2.75 for the first gain, not 1.667.
+    }
+
+    #[test]
+    fn the_factored_form_equals_the_cholesky_solve_over_the_embedded_schedule() {
+        let (lo, hi) = crate::EMBEDDED.range();
+        let mut worst = 0.0f64;
+        for i in 0..=4000 {
+            let v = lo + (hi - lo) * f64::from(i) / 4000.0;
+            let (fast, direct) = (
+                crate::EMBEDDED.gains(v).k,
+                crate::EMBEDDED.gains_direct(v).k,
+            );
+            let scale = direct.iter().fold(0.0f64, |m, k| m.max(k.abs()));
+            for (a, b) in fast.iter().zip(direct) {
+                worst = worst.max((a - b).abs() / scale);
+            }
+        }
+        // Two orders of evaluating the same formula: rounding of 4×4 products and
+        // an eigen-decomposition, well below the 1e-12 the tests of the FMU use.
+        assert!(worst < 1e-12, "worst relative difference {worst:e}");
+    }
+
+    #[test]
+    fn factoring_refuses_segments_that_leave_the_positive_definite_cone() {
+        assert!(crate::segment::factor_segment(&I, &TWO_I).is_some());
+        let mut indefinite = I;
+        indefinite[0] = -1.0;
+        assert_eq!(crate::segment::factor_segment(&indefinite, &I), None);
+        assert_eq!(crate::segment::factor_segment(&I, &indefinite), None);
     }
 
     #[test]
