@@ -186,15 +186,6 @@ impl Model for Bicycle {
         Bicycle::default()
     }
 
-    fn exit_initialization(
-        &mut self,
-        _: &mut Values,
-        _: f64,
-        _: &Logger,
-    ) -> Result<(), ModelError> {
-        Ok(())
-    }
-
     fn do_step(
         &mut self,
         values: &mut Values,

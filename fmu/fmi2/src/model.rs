@@ -77,13 +77,16 @@ pub trait Model: Sized + Send + 'static {
     fn new(values: &Values) -> Self;
 
     /// Called by `fmi2ExitInitializationMode` with the values the importer set:
-    /// compute calculated outputs and check parameters.
+    /// compute calculated outputs and check parameters. Nothing by default, for
+    /// models whose outputs are all set before initialization.
     fn exit_initialization(
         &mut self,
-        values: &mut Values,
-        time: f64,
-        log: &Logger,
-    ) -> Result<(), ModelError>;
+        _values: &mut Values,
+        _time: f64,
+        _log: &Logger,
+    ) -> Result<(), ModelError> {
+        Ok(())
+    }
 
     /// Advances from `time` to `time + step`; inputs are constant over the step.
     /// On error the model must leave `values` and itself unchanged.

@@ -70,15 +70,6 @@ impl Model for Integrator {
         Integrator { steps: 0 }
     }
 
-    fn exit_initialization(
-        &mut self,
-        _: &mut Values,
-        _: f64,
-        _: &Logger,
-    ) -> Result<(), ModelError> {
-        Ok(())
-    }
-
     fn do_step(
         &mut self,
         values: &mut Values,
