@@ -19,7 +19,7 @@ from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_size_t, c_uint, 
 
 import pytest
 
-from capi import fingerprint, raw
+from capi import FMI2_FUNCTIONS, FMI2_MODEL_EXCHANGE, fingerprint, raw
 from conftest import FMU_NAMES
 from driver import Bicycle as Unit
 
@@ -67,18 +67,7 @@ ALLOWED = {
     "fmi2GetBooleanStatus": (STATUS_QUERY, OK),
     "fmi2GetStringStatus": (STATUS_QUERY, DISCARD),
 }
-MODEL_EXCHANGE = [
-    "fmi2EnterEventMode",
-    "fmi2NewDiscreteStates",
-    "fmi2EnterContinuousTimeMode",
-    "fmi2CompletedIntegratorStep",
-    "fmi2SetTime",
-    "fmi2SetContinuousStates",
-    "fmi2GetDerivatives",
-    "fmi2GetEventIndicators",
-    "fmi2GetContinuousStates",
-    "fmi2GetNominalsOfContinuousStates",
-]
+MODEL_EXCHANGE = list(FMI2_MODEL_EXCHANGE)
 
 
 def first_input(bike) -> int:
@@ -187,7 +176,10 @@ def bring_to(bike, state: str) -> None:
 
 
 def test_the_table_covers_all_44_functions():
-    assert len(ALLOWED) + len(MODEL_EXCHANGE) + 4 == 44  # + GetTypesPlatform, GetVersion, Instantiate, FreeInstance
+    # The four not in the table take no instance or always succeed; tested elsewhere.
+    untabled = {"fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2Instantiate", "fmi2FreeInstance"}
+    assert set(ALLOWED) | set(MODEL_EXCHANGE) | untabled == FMI2_FUNCTIONS
+    assert len(FMI2_FUNCTIONS) == 44
 
 
 # (FMU, state) pairs: LPVController's error state cannot be reached, so it has no row.
