@@ -2,7 +2,7 @@
 
 use crate::error::SynthError;
 use crate::settings::{Objective, Settings};
-use crate::solve::{self, SolveOptions};
+use crate::solve::{self, SolveOptions, SolverChoice};
 use crate::{lmi, verify};
 use std::path::PathBuf;
 
@@ -15,8 +15,10 @@ pub struct Command {
     pub out: PathBuf,
     /// Where to write the scaled problem data for the CVXPY reference, if anywhere.
     pub problem_out: Option<PathBuf>,
-    /// Hide Clarabel's iteration log.
+    /// Hide the solver's iteration log.
     pub quiet: bool,
+    /// Which solver runs first.
+    pub solver: SolverChoice,
     /// Print the usage and stop.
     pub help: bool,
 }
@@ -42,6 +44,7 @@ pub fn usage() -> String {
          \x20 --regularization X weight of mean(mu_j + trace Y_j) next to the worst bound (default {})\n\
          \x20 --state-scale A,B,C,D  magnitudes of phi, delta (rad), phi_dot, delta_dot (rad/s) (default {:?})\n\
          \x20 --allow-uncontrollable  synthesize even if the range contains a (nearly) uncontrollable speed\n\
+         \x20 --solver NAME      chain (default: banded interior point; Clarabel if it does not converge) or clarabel\n\
          \x20 --out FILE         schedule JSON (default {DEFAULT_OUT})\n\
          \x20 --problem-out FILE also write the scaled LMI data for bench/cvxpy_reference.py\n\
          \x20 --quiet            hide the solver's iteration log\n\
@@ -69,6 +72,7 @@ pub fn parse(args: &[String]) -> Result<Command, SynthError> {
     let mut out = PathBuf::from(DEFAULT_OUT);
     let mut problem_out = None;
     let (mut quiet, mut help) = (false, false);
+    let mut solver = SolverChoice::default();
     let mut it = args.iter();
     while let Some(flag) = it.next() {
         let mut value = || {
@@ -118,6 +122,14 @@ pub fn parse(args: &[String]) -> Result<Command, SynthError> {
                         why: "must be actuator-bound or feasibility".to_string(),
                     })?;
             }
+            "--solver" => {
+                let v = value()?;
+                solver = SolverChoice::from_name(&v).ok_or_else(|| SynthError::InvalidSetting {
+                    flag: flag.clone(),
+                    value: v.clone(),
+                    why: "must be chain or clarabel".to_string(),
+                })?;
+            }
             "--out" => out = PathBuf::from(value()?),
             "--problem-out" => problem_out = Some(PathBuf::from(value()?)),
             "--allow-uncontrollable" => settings.allow_uncontrollable = true,
@@ -138,6 +150,7 @@ pub fn parse(args: &[String]) -> Result<Command, SynthError> {
         out,
         problem_out,
         quiet,
+        solver,
         help,
     })
 }
@@ -207,6 +220,7 @@ pub fn run(cmd: &Command) -> Result<(), SynthError> {
         s,
         &SolveOptions {
             verbose: !cmd.quiet,
+            solver: cmd.solver,
         },
     )?;
     if pbh.distance < s.controllability_tol {
@@ -222,11 +236,23 @@ pub fn run(cmd: &Command) -> Result<(), SynthError> {
         );
     }
     let r = &schedule.solver;
+    if let Some(why) = &r.fallback {
+        eprintln!("synth: {why}");
+    }
+    let attempt = if r.name == SolverChoice::Clarabel.name() {
+        format!(
+            "; attempt {} (equilibration {})",
+            r.attempts,
+            if r.equilibrated { "on" } else { "off" }
+        )
+    } else {
+        String::new()
+    };
     eprintln!(
-        "synth: clarabel {} in {} iterations, build {:.3} s, solve {:.3} s; residuals primal {:.2e}, dual {:.2e}, \
-         relative gap {:.2e}; objective {:.6}; {} variables, {} rows; attempt {} (equilibration {})",
-        r.status, r.iterations, r.build_time, r.solve_time, r.res_primal, r.res_dual, r.gap_rel, r.objective,
-        r.variables, r.rows, r.attempts, if r.equilibrated { "on" } else { "off" }
+        "synth: {} {} in {} iterations, build {:.3} s, solve {:.3} s; residuals primal {:.2e}, dual {:.2e}, \
+         relative gap {:.2e}; objective {:.6}; {} variables, {} rows{attempt}",
+        r.name, r.status, r.iterations, r.build_time, r.solve_time, r.res_primal, r.res_dual, r.gap_rel, r.objective,
+        r.variables, r.rows
     );
     let ver = verify::margins(&schedule, s)?;
     eprint!("{}", ver.report());

@@ -1,8 +1,11 @@
 //! LMI synthesis of the riderless bicycle's LPV state feedback `u = K(v) x`.
 //!
-//! The paper's LMIs (9)–(11) are posed on a speed grid, solved with Clarabel,
-//! and the resulting `Y(v)`, `K_bar(v)` are verified independently of the solver
-//! on a finer grid before they are exported as a [`Schedule`].
+//! The paper's LMIs (9)–(11) are posed on a speed grid and solved by an
+//! interior-point method whose normal equations follow the grid's chain structure
+//! ([`chain`]), with Clarabel taking over when it does not converge (Clarabel
+//! certifies infeasibility); the resulting `Y(v)`, `K_bar(v)` are verified
+//! independently of the solver on a finer grid before they are exported as a
+//! [`Schedule`].
 //!
 //! ```no_run
 //! let settings = synth::Settings::default();
@@ -13,6 +16,7 @@
 //! # Ok::<(), synth::SynthError>(())
 //! ```
 
+pub mod chain;
 pub mod cli;
 pub mod controllability;
 pub mod error;

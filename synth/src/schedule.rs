@@ -6,16 +6,20 @@ use crate::verify::{Check, Verification};
 use nalgebra::{Matrix4, RowVector4};
 use serde_json::{json, Map, Value};
 
-/// What Clarabel reported for the solve that produced a schedule.
+/// What the solver reported for the solve that produced a schedule.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolverReport {
-    /// Clarabel's status word (`Solved`, ...).
+    /// Which solver produced the schedule: `chain` (the banded interior-point method) or `clarabel`.
+    pub name: String,
+    /// Why the chain solver handed over to Clarabel, if it did.
+    pub fallback: Option<String>,
+    /// The solver's status word (`Solved`, ...).
     pub status: String,
     /// Interior-point iterations.
     pub iterations: u32,
     /// Time spent assembling the conic program (s).
     pub build_time: f64,
-    /// Clarabel's own solve time, all attempts (s).
+    /// Time in the solvers, all attempts (s).
     pub solve_time: f64,
     /// Primal residual.
     pub res_primal: f64,
@@ -29,7 +33,7 @@ pub struct SolverReport {
     pub variables: usize,
     /// Constraint rows.
     pub rows: usize,
-    /// Clarabel runs made (a second one only if the first gave neither a solution nor a certificate).
+    /// Clarabel runs made (a second one only if the first gave neither a solution nor a certificate; 0 for chain).
     pub attempts: u32,
     /// Whether the run reported here used Clarabel's equilibration.
     pub equilibrated: bool,
@@ -117,7 +121,8 @@ impl Schedule {
                 "verify_refinement": s.verify_refinement,
             },
             "solver": {
-                "name": "clarabel",
+                "name": r.name,
+                "fallback": r.fallback,
                 "status": r.status,
                 "iterations": r.iterations,
                 "build_time_s": r.build_time,
@@ -249,6 +254,16 @@ impl Schedule {
         let sol = field(&doc, "solver")?;
         let g = |key: &str| -> Result<f64, SynthError> { num(&field(&sol, key)?, key) };
         let solver = SolverReport {
+            // Files written before the chain solver existed name no solver: Clarabel's.
+            name: sol
+                .get("name")
+                .and_then(Value::as_str)
+                .unwrap_or("clarabel")
+                .to_string(),
+            fallback: sol
+                .get("fallback")
+                .and_then(Value::as_str)
+                .map(str::to_string),
             status: field(&sol, "status")?
                 .as_str()
                 .unwrap_or_default()
@@ -387,6 +402,8 @@ mod tests {
             k,
             settings: Settings::default(),
             solver: SolverReport {
+                name: "chain".into(),
+                fallback: Some("a reason".into()),
                 status: "Solved".into(),
                 iterations: 31,
                 build_time: 0.01,

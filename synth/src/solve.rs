@@ -1,5 +1,6 @@
 //! Solving the assembled LMIs with Clarabel and reading back `Y_j`, `K_bar_j`.
 
+use crate::chain::{self, ChainSettings, ChainStatus};
 use crate::controllability::{self, Pbh};
 use crate::error::SynthError;
 use crate::grid;
@@ -13,11 +14,42 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus};
 use nalgebra::{Matrix4, RowVector4};
 use std::time::Instant;
 
+/// Which solver runs first.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum SolverChoice {
+    /// The banded interior-point method of [`crate::chain`]; Clarabel if it does not converge.
+    #[default]
+    Chain,
+    /// Clarabel only.
+    Clarabel,
+}
+
+impl SolverChoice {
+    /// The name used on the command line and in the schedule file.
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverChoice::Chain => "chain",
+            SolverChoice::Clarabel => "clarabel",
+        }
+    }
+
+    /// Parse the command-line name.
+    pub fn from_name(name: &str) -> Option<SolverChoice> {
+        match name {
+            "chain" => Some(SolverChoice::Chain),
+            "clarabel" => Some(SolverChoice::Clarabel),
+            _ => None,
+        }
+    }
+}
+
 /// How to run the solver (not an input of the mathematics).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SolveOptions {
-    /// Print Clarabel's iteration log on standard output while it runs.
+    /// Print the solver's iteration log on standard output while it runs.
     pub verbose: bool,
+    /// Which solver runs first.
+    pub solver: SolverChoice,
 }
 
 /// A verified schedule and what was learned on the way.
@@ -65,15 +97,66 @@ pub fn clarabel_settings(verbose: bool, equilibrate: bool) -> DefaultSettings<f6
 }
 
 /// Check controllability, assemble (9)–(11), solve; the schedule is not yet verified.
+///
+/// With [`SolverChoice::Chain`] the banded interior-point method runs first; if it
+/// does not meet the tolerances (it has no infeasibility certificates), Clarabel
+/// solves the same program and its verdict stands.
 pub fn solve(settings: &Settings, options: &SolveOptions) -> Result<(Schedule, Pbh), SynthError> {
     settings.validate()?;
     let pbh = controllability::check(settings)?;
     let v = grid::speeds(settings.v_min, settings.gamma, settings.intervals);
     let start = Instant::now();
     let (program, layout) = lmi::build(settings, &v);
-    let (p, a) = program.matrices();
     let build_time = start.elapsed().as_secs_f64();
     let mut solve_time = 0.0;
+    let mut fallback = None;
+    if options.solver == SolverChoice::Chain {
+        let chain_settings = ChainSettings {
+            verbose: options.verbose,
+            ..ChainSettings::default()
+        };
+        match chain::solve(&program, &chain_settings) {
+            Ok(run) if run.status == ChainStatus::Solved => {
+                let report = SolverReport {
+                    name: SolverChoice::Chain.name().into(),
+                    fallback: None,
+                    status: "Solved".into(),
+                    iterations: run.iterations,
+                    build_time,
+                    solve_time: run.solve_time,
+                    res_primal: run.res_primal,
+                    res_dual: run.res_dual,
+                    gap_rel: run.gap_rel,
+                    objective: run.objective,
+                    variables: program.n_vars,
+                    rows: program.n_rows(),
+                    attempts: 0,
+                    equilibrated: false,
+                };
+                return Ok((extract(settings, &layout, &run.x, v, report), pbh));
+            }
+            Ok(run) => {
+                solve_time += run.solve_time;
+                let ChainStatus::NotConverged(why) = run.status else {
+                    unreachable!("Solved is handled above")
+                };
+                fallback = Some(format!(
+                    "chain did not converge ({why}); Clarabel solved instead"
+                ));
+            }
+            Err(why) => {
+                fallback = Some(format!(
+                    "chain cannot take this program ({why}); Clarabel solved instead"
+                ))
+            }
+        }
+        if options.verbose {
+            if let Some(why) = &fallback {
+                println!("synth: {why}");
+            }
+        }
+    }
+    let (p, a) = program.matrices();
     let mut attempts = 0;
     let mut last = None;
     // The LMIs are already scaled by S and u_max; Clarabel's equilibration on top of
@@ -110,6 +193,8 @@ pub fn solve(settings: &Settings, options: &SolveOptions) -> Result<(Schedule, P
     let info = &solver.info;
     let sol = &solver.solution;
     let report = SolverReport {
+        name: SolverChoice::Clarabel.name().into(),
+        fallback,
         status: format!("{:?}", sol.status),
         iterations: sol.iterations,
         build_time,

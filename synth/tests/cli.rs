@@ -27,6 +27,7 @@ fn bad_values_are_rejected_naming_flag_and_value() {
         (vec!["--omega-n", "fast"], "--omega-n", "fast"),
         (vec!["--grid", "ten"], "--grid", "ten"),
         (vec!["--objective", "best"], "--objective", "best"),
+        (vec!["--solver", "scs"], "--solver", "scs"),
     ] {
         let out = synth(&args);
         let msg = stderr(&out);

@@ -9,8 +9,8 @@ fn default_synthesis_passes_verification_and_matches_the_committed_file() {
     let settings = Settings::default();
     let fresh = synth::synthesize(&settings).expect("the default synthesis succeeds and verifies");
     let ver = &fresh.verification;
-    // The decay-rate margin alpha = 0.1 1/s is imposed on the grid; between grid
-    // points the interpolant may lose a little of it but must keep most.
+    // The decay-rate margin alpha is imposed on the grid; between grid points the
+    // interpolant may lose a little of it but must keep most.
     assert!(
         ver.lyapunov_plus_rho.margin > 0.5 * settings.decay_rate,
         "{ver:?}"
@@ -34,9 +34,10 @@ fn default_synthesis_passes_verification_and_matches_the_committed_file() {
     );
     assert_eq!(committed.v, fresh.schedule.v);
     synth::verify(&committed, &settings).expect("the committed schedule verifies");
-    // Clarabel stops at a relative gap of 1e-8 and the regularized optimum is unique;
-    // debug and release builds here agree bit for bit, and the two Clarabel
-    // configurations (equilibration off / on) land 2e-4 apart. Another OpenBLAS build sums
+    // The solvers stop at a relative gap of 1e-8 and the regularized optimum is unique;
+    // debug and release builds here agree bit for bit, the chain solver and Clarabel land
+    // 2.5e-4 apart (tests/solvers.rs), and Clarabel's two configurations
+    // (equilibration off / on) land 2e-4 apart. Another OpenBLAS build sums
     // in another order, a rounding-level change the interior-point path can amplify
     // by the conditioning of Y (up to ~1e3). 1e-3 of the largest gain at each speed
     // is far below anything the closed loop notices and far above those effects,

@@ -1,0 +1,77 @@
+//! The banded interior-point method and Clarabel solve the same LMIs to the same answer.
+
+use synth::solve::{self, SolveOptions, SolverChoice};
+use synth::Settings;
+
+fn run(settings: &Settings, solver: SolverChoice) -> synth::Schedule {
+    let options = SolveOptions {
+        verbose: false,
+        solver,
+    };
+    match solve::solve(settings, &options) {
+        Ok((schedule, _)) => schedule,
+        Err(e) => panic!("{solver:?}: {e}"),
+    }
+}
+
+#[test]
+fn chain_and_clarabel_agree_on_the_default_lmis() {
+    let settings = Settings::default();
+    let chain = run(&settings, SolverChoice::Chain);
+    let clarabel = run(&settings, SolverChoice::Clarabel);
+    assert_eq!(chain.solver.name, "chain");
+    assert_eq!(
+        chain.solver.fallback, None,
+        "the chain solver converges on the defaults"
+    );
+    assert_eq!(clarabel.solver.name, "clarabel");
+    for report in [&chain.solver, &clarabel.solver] {
+        assert_eq!(report.status, "Solved");
+        assert!(
+            report.gap_rel <= 1e-8 && report.res_primal <= 1e-8 && report.res_dual <= 1e-8,
+            "{report:?}"
+        );
+    }
+    // Both stop at a gap of 1e-8, but Clarabel's reported objective moves by up to
+    // 7e-6 (relative) between its own configurations (equilibration on / off, N = 100);
+    // measured here: 1.2e-6. 1e-5 separates that from any difference in the problem.
+    let rel =
+        (chain.solver.objective - clarabel.solver.objective).abs() / clarabel.solver.objective;
+    assert!(
+        rel < 1e-5,
+        "objectives {} vs {}",
+        chain.solver.objective,
+        clarabel.solver.objective
+    );
+    // Gains within 1e-3 of the largest gain at each speed, as for the committed file.
+    for (j, (a, b)) in chain.k.iter().zip(&clarabel.k).enumerate() {
+        let scale = a.abs().max().max(1.0);
+        assert!(
+            (a - b).abs().max() < 1e-3 * scale,
+            "K differs at v = {}: {a} vs {b}",
+            chain.v[j]
+        );
+    }
+}
+
+#[test]
+fn an_infeasible_request_reaches_clarabels_certificate_through_the_chain_solver() {
+    // omega_n = 1 rad/s cannot hold the stable mode at v ≈ 1.83 m/s: the chain solver
+    // cannot converge, and Clarabel then certifies infeasibility.
+    let settings = Settings {
+        omega_n: 1.0,
+        allow_uncontrollable: true,
+        ..Settings::default()
+    };
+    let options = SolveOptions {
+        verbose: false,
+        solver: SolverChoice::Chain,
+    };
+    match solve::solve(&settings, &options) {
+        Err(synth::SynthError::Infeasible { status, .. }) => {
+            assert!(status.contains("Infeasible"), "{status}")
+        }
+        Err(e) => panic!("expected infeasible, got {e}"),
+        Ok(_) => panic!("expected infeasible, got a schedule"),
+    }
+}
