@@ -199,19 +199,6 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
-/// `trace(A B)` of two symmetric `n×n` matrices in double-double, from their upper triangles.
-fn dot_sym_extended(n: usize, a: &[f64], b: &[f64]) -> Dd {
-    let mut diag = Dd::new(0.0);
-    let mut off = Dd::new(0.0);
-    for j in 0..n {
-        for i in 0..j {
-            off = off.add(Dd::two_prod(a[j * n + i], b[j * n + i]));
-        }
-        diag = diag.add(Dd::two_prod(a[j * n + j], b[j * n + j]));
-    }
-    diag.add(off.add(off))
-}
-
 fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += alpha * xi;
@@ -437,29 +424,114 @@ impl Banded {
     }
 }
 
+/// Length of the packed triangle of an `n×n` symmetric matrix in [`pack`]'s layout.
+fn packed_len(n: usize) -> usize {
+    n * (n + 1) / 2
+}
+
+/// Pack a symmetric matrix as its diagonal followed by its strict upper triangle
+/// (column by column), so that `trace(A B) = a_d·b_d + 2 a_o·b_o` ([`packed_dot`])
+/// with the factor 2 exact, which the double-double sums need.
+fn pack(n: usize, full: &[f64], out: &mut [f64]) {
+    let (diag, off) = out.split_at_mut(n);
+    let mut o = 0;
+    for j in 0..n {
+        diag[j] = full[j * n + j];
+        off[o..o + j].copy_from_slice(&full[j * n..j * n + j]);
+        o += j;
+    }
+}
+
+/// Inverse of [`pack`].
+fn unpack(n: usize, packed: &[f64], full: &mut [f64]) {
+    let (diag, off) = packed.split_at(n);
+    let mut o = 0;
+    for j in 0..n {
+        full[j * n + j] = diag[j];
+        for i in 0..j {
+            full[j * n + i] = off[o + i];
+            full[i * n + j] = off[o + i];
+        }
+        o += j;
+    }
+}
+
+/// `trace(A B)` of two packed symmetric matrices.
+fn packed_dot(n: usize, a: &[f64], b: &[f64]) -> f64 {
+    dot(&a[..n], &b[..n]) + 2.0 * dot(&a[n..], &b[n..])
+}
+
+/// [`packed_dot`] in double-double arithmetic.
+fn packed_dot_extended(n: usize, a: &[f64], b: &[f64]) -> Dd {
+    let sum = |x: &[f64], y: &[f64]| {
+        x.iter()
+            .zip(y)
+            .fold(Dd::new(0.0), |acc, (p, q)| acc.add(Dd::two_prod(*p, *q)))
+    };
+    let off = sum(&a[n..], &b[n..]);
+    sum(&a[..n], &b[..n]).add(off.add(off))
+}
+
 /// One PSD cone `S = B − Σ_k x_{vars[k]} F_k` with its iterate and scaling.
 ///
-/// Matrices are `n×n`, column-major, both triangles, in flat vectors: the cones
+/// Matrices are `n×n`, column-major, both triangles, in flat vectors; the cones
 /// are at most 8 rows wide, where general dense kernels spend more time packing
-/// and allocating than multiplying.
+/// and allocating than multiplying. What every iteration streams through — the
+/// F_k and F̃_k of every cone — is stored compactly (F_k as its few nonzeros, F̃_k
+/// packed): on fine grids the iteration is bound by memory traffic, not flops.
 struct Block {
     n: usize,
     vars: Vec<usize>,
-    // F_k for each entry of `vars`, n² numbers each.
-    f: Vec<f64>,
-    // Upper-triangle nonzeros (a ≤ b) of F_k when a sum of rank-two terms is cheaper
-    // than the dense congruence (fewer than 2n of them).
-    f_sparse: Vec<Option<Vec<(usize, usize, f64)>>>,
+    // Upper-triangle nonzeros (a ≤ b, value) of each F_k.
+    f: Vec<Vec<(usize, usize, f64)>>,
     b: Vec<f64>,
     s: Vec<f64>,
     z: Vec<f64>,
     // Nesterov–Todd scaling: R⁻¹ S R⁻ᵀ = Rᵀ Z R = diag(lambda).
     r_inv: Vec<f64>,
     lambda: Vec<f64>,
-    // F̃_k = R⁻¹ F_k R⁻ᵀ, the primal residual r_p = Σ x F + S − B and R⁻¹ r_p R⁻ᵀ.
+    // F̃_k = R⁻¹ F_k R⁻ᵀ packed, the primal residual r_p = Σ x F + S − B and R⁻¹ r_p R⁻ᵀ.
     f_scaled: Vec<f64>,
     rp: Vec<f64>,
     rp_scaled: Vec<f64>,
+    // The iteration's work, allocated once: the complementarity right-hand side U,
+    // R⁻¹ r_p R⁻ᵀ + U (packed), the predictor's and the corrector's Δs̃, Δz̃, and
+    // the corrector's unscaled ΔS, ΔZ.
+    u: Vec<f64>,
+    shifted: Vec<f64>,
+    ds_aff: Vec<f64>,
+    dz_aff: Vec<f64>,
+    ds: Vec<f64>,
+    dz: Vec<f64>,
+    ds_raw: Vec<f64>,
+    dz_raw: Vec<f64>,
+    work: Vec<f64>,
+    work2: Vec<f64>,
+    dense: Vec<f64>,
+}
+
+/// `m += alpha · F` for the upper-triangle nonzeros of a symmetric `F`.
+fn add_sparse(n: usize, alpha: f64, entries: &[(usize, usize, f64)], m: &mut [f64]) {
+    for &(a, b, v) in entries {
+        m[b * n + a] += alpha * v;
+        if a != b {
+            m[a * n + b] += alpha * v;
+        }
+    }
+}
+
+/// `trace(F M)` for the upper-triangle nonzeros of a symmetric `F` and a symmetric `M`.
+fn dot_sparse(n: usize, entries: &[(usize, usize, f64)], m: &[f64]) -> f64 {
+    entries
+        .iter()
+        .map(|&(a, b, v)| {
+            if a == b {
+                v * m[b * n + a]
+            } else {
+                2.0 * v * m[b * n + a]
+            }
+        })
+        .sum()
 }
 
 impl Block {
@@ -473,23 +545,30 @@ impl Block {
         start_factor: f64,
     ) -> Block {
         let vars: Vec<usize> = columns.iter().map(|(v, _)| *v).collect();
-        let mut f = Vec::with_capacity(vars.len() * n * n);
-        let mut f_sparse = Vec::with_capacity(vars.len());
-        for (_, packed) in &columns {
-            let full = psd::unpack(n, packed);
-            f.extend(full.iter());
-            let entries: Vec<(usize, usize, f64)> = (0..n)
-                .flat_map(|col| (0..=col).map(move |row| (row, col)))
-                .filter_map(|(row, col)| {
-                    let v = full[(row, col)];
-                    (v != 0.0).then_some((row, col, v))
-                })
-                .collect();
-            f_sparse.push((entries.len() < 2 * n).then_some(entries));
-        }
+        let f: Vec<Vec<(usize, usize, f64)>> = columns
+            .iter()
+            .map(|(_, packed)| {
+                let full = psd::unpack(n, packed);
+                (0..n)
+                    .flat_map(|col| (0..=col).map(move |row| (row, col)))
+                    .filter_map(|(row, col)| {
+                        let v = full[(row, col)];
+                        (v != 0.0).then_some((row, col, v))
+                    })
+                    .collect()
+            })
+            .collect();
         let k = vars.len();
         let root_n = (n as f64).sqrt();
-        let f_norms: Vec<f64> = f.chunks_exact(n * n).map(norm2).collect();
+        let f_norms: Vec<f64> = f
+            .iter()
+            .map(|e| {
+                e.iter()
+                    .map(|&(a, b, v)| if a == b { v * v } else { 2.0 * v * v })
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect();
         let eta = f_norms
             .iter()
             .copied()
@@ -499,42 +578,46 @@ impl Block {
             .zip(&f_norms)
             .map(|(&v, f_norm)| n as f64 * (1.0 + q[v].abs()) / (1.0 + f_norm))
             .fold(10.0f64.max(root_n), f64::max);
+        let square = || vec![0.0; n * n];
         Block {
             n,
             vars,
             f,
-            f_sparse,
             b,
             s: identity(n, start_factor * eta),
             z: identity(n, xi),
             r_inv: identity(n, 1.0),
             lambda: vec![1.0; n],
-            f_scaled: vec![0.0; k * n * n],
-            rp: vec![0.0; n * n],
-            rp_scaled: vec![0.0; n * n],
+            f_scaled: vec![0.0; k * packed_len(n)],
+            rp: square(),
+            rp_scaled: square(),
+            u: square(),
+            shifted: vec![0.0; packed_len(n)],
+            ds_aff: square(),
+            dz_aff: square(),
+            ds: square(),
+            dz: square(),
+            ds_raw: square(),
+            dz_raw: square(),
+            work: square(),
+            work2: square(),
+            dense: square(),
         }
-    }
-
-    fn f_k(&self, k: usize) -> &[f64] {
-        let t = self.n * self.n;
-        &self.f[k * t..(k + 1) * t]
     }
 
     fn f_scaled_k(&self, k: usize) -> &[f64] {
-        let t = self.n * self.n;
+        let t = packed_len(self.n);
         &self.f_scaled[k * t..(k + 1) * t]
     }
 
-    /// `r_p = Σ x_k F_k + S − B`.
-    fn update_residual(&mut self, x: &[f64]) {
-        let t = self.n * self.n;
+    /// `r_p = Σ x_k F_k + S − B`, and this cone's part of `F'Z` into `fz`.
+    fn update_residual(&mut self, x: &[f64], fz: &mut [f64]) {
         for ((r, s), b) in self.rp.iter_mut().zip(&self.s).zip(&self.b) {
             *r = s - b;
         }
-        for (k, &var) in self.vars.iter().enumerate() {
-            if x[var] != 0.0 {
-                axpy(x[var], &self.f[k * t..(k + 1) * t], &mut self.rp);
-            }
+        for (entries, &var) in self.f.iter().zip(&self.vars) {
+            add_sparse(self.n, x[var], entries, &mut self.rp);
+            fz[var] += dot_sparse(self.n, entries, &self.z);
         }
     }
 
@@ -565,32 +648,92 @@ impl Block {
         true
     }
 
-    /// `F̃_k = R⁻¹ F_k R⁻ᵀ` and `R⁻¹ r_p R⁻ᵀ`.
+    /// `F̃_k = R⁻¹ F_k R⁻ᵀ` (packed) and `R⁻¹ r_p R⁻ᵀ`.
     fn scale_data(&mut self) {
         let n = self.n;
-        let t = n * n;
-        let mut work = vec![0.0; t];
-        for k in 0..self.vars.len() {
-            let out = &mut self.f_scaled[k * t..(k + 1) * t];
-            match &self.f_sparse[k] {
-                Some(entries) => {
-                    // Σ v (p_a p_bᵀ + p_b p_aᵀ) over the entries, p_a = column a of R⁻¹.
-                    out.fill(0.0);
-                    let p = &self.r_inv;
-                    for &(a, b, v) in entries {
-                        let (pa, pb) = (&p[a * n..(a + 1) * n], &p[b * n..(b + 1) * n]);
-                        for (col, dst) in out.chunks_exact_mut(n).enumerate() {
-                            axpy(v * pa[col], if a == b { pa } else { pb }, dst);
-                            if a != b {
-                                axpy(v * pb[col], pa, dst);
-                            }
+        let t = packed_len(n);
+        let p = &self.r_inv;
+        for (k, entries) in self.f.iter().enumerate() {
+            let dense = &mut self.dense;
+            if entries.len() < 2 * n {
+                // Σ v (p_a p_bᵀ + p_b p_aᵀ) over the entries, p_a = column a of R⁻¹:
+                // n² per entry against 2n³ for the dense congruence.
+                dense.fill(0.0);
+                for &(a, b, v) in entries {
+                    let (pa, pb) = (&p[a * n..(a + 1) * n], &p[b * n..(b + 1) * n]);
+                    for (col, dst) in dense.chunks_exact_mut(n).enumerate() {
+                        axpy(v * pa[col], if a == b { pa } else { pb }, dst);
+                        if a != b {
+                            axpy(v * pb[col], pa, dst);
                         }
                     }
                 }
-                None => congruence(n, &self.r_inv, &self.f[k * t..(k + 1) * t], &mut work, out),
+            } else {
+                self.work.fill(0.0);
+                add_sparse(n, 1.0, entries, &mut self.work);
+                congruence(n, p, &self.work, &mut self.work2, dense);
+            }
+            pack(n, dense, &mut self.f_scaled[k * t..(k + 1) * t]);
+        }
+        congruence(n, p, &self.rp, &mut self.work, &mut self.rp_scaled);
+    }
+
+    /// Add this cone's `⟨F̃_i, F̃_k⟩` to `M`.
+    fn add_to_normal(&self, normal: &mut Banded) {
+        for (a, &va) in self.vars.iter().enumerate() {
+            let fa = self.f_scaled_k(a);
+            for (c, &vc) in self.vars.iter().enumerate().take(a + 1) {
+                normal.add(va, vc, packed_dot(self.n, fa, self.f_scaled_k(c)));
             }
         }
-        congruence(n, &self.r_inv, &self.rp, &mut work, &mut self.rp_scaled);
+    }
+
+    /// Subtract this cone's `F̃ᵀ(R⁻¹ r_p R⁻ᵀ + U)` from the normal-equation right-hand side.
+    fn add_to_rhs(&mut self, rhs: &mut [f64]) {
+        for ((d, r), u) in self.dense.iter_mut().zip(&self.rp_scaled).zip(&self.u) {
+            *d = r + u;
+        }
+        pack(self.n, &self.dense, &mut self.shifted);
+        for (k, &var) in self.vars.iter().enumerate() {
+            rhs[var] -= packed_dot(self.n, self.f_scaled_k(k), &self.shifted);
+        }
+    }
+
+    /// This cone's part of the direction once `Δx` is known: `Δz̃ = F̃Δx + R⁻¹ r_p R⁻ᵀ + U`
+    /// and `Δs̃ = U − Δz̃` for the predictor; for the corrector also the unscaled
+    /// `ΔS = −r_p − Σ Δx_k F_k` (so the primal residual falls by exactly (1 − α)
+    /// whatever the rounding in R), `Δs̃ = R⁻¹ ΔS R⁻ᵀ` and `ΔZ = R⁻ᵀ Δz̃ R⁻¹`.
+    fn finish_direction(&mut self, dx: &[f64], corrector: bool) {
+        let n = self.n;
+        let t = packed_len(n);
+        for (k, &var) in self.vars.iter().enumerate() {
+            axpy(
+                dx[var],
+                &self.f_scaled[k * t..(k + 1) * t],
+                &mut self.shifted,
+            );
+        }
+        let dz = if corrector {
+            &mut self.dz
+        } else {
+            &mut self.dz_aff
+        };
+        unpack(n, &self.shifted, dz);
+        if !corrector {
+            for ((ds, u), dz) in self.ds_aff.iter_mut().zip(&self.u).zip(&self.dz_aff) {
+                *ds = u - dz;
+            }
+            return;
+        }
+        for (d, r) in self.ds_raw.iter_mut().zip(&self.rp) {
+            *d = -r;
+        }
+        for (entries, &var) in self.f.iter().zip(&self.vars) {
+            add_sparse(n, -dx[var], entries, &mut self.ds_raw);
+        }
+        congruence(n, &self.r_inv, &self.ds_raw, &mut self.work, &mut self.ds);
+        let r_inv_t = transpose(n, &self.r_inv);
+        congruence(n, &r_inv_t, &self.dz, &mut self.work, &mut self.dz_raw);
     }
 
     /// Overwrite `rhs` with `U` solving `Λ ∘ U = rhs`, `X ∘ Y = (XY + YX)/2`.
@@ -602,15 +745,6 @@ impl Block {
             }
         }
     }
-}
-
-/// A search direction: `Δx`, the scaled `Δs̃`, `Δz̃`, and (for the step taken) `ΔS`, `ΔZ`.
-struct Direction {
-    dx: Vec<f64>,
-    ds: Vec<Vec<f64>>,
-    dz: Vec<Vec<f64>>,
-    ds_raw: Vec<Vec<f64>>,
-    dz_raw: Vec<Vec<f64>>,
 }
 
 /// Read the program's cones into blocks; an error names a cone that is not PSD.
@@ -710,10 +844,7 @@ pub fn solve(program: &ConeProgram, settings: &ChainSettings) -> Result<ChainRes
         let mut r_d = q.clone();
         let (mut rp2, mut s2, mut z2, mut gap, mut dcost) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for b in &mut blocks {
-            b.update_residual(&x);
-            for (k, &var) in b.vars.iter().enumerate() {
-                r_d[var] += dot(b.f_k(k), &b.z);
-            }
+            b.update_residual(&x, &mut r_d);
             rp2 += dot(&b.rp, &b.rp);
             s2 += dot(&b.s, &b.s);
             z2 += dot(&b.z, &b.z);
@@ -766,13 +897,24 @@ pub fn solve(program: &ConeProgram, settings: &ChainSettings) -> Result<ChainRes
         }
         let mu = gap / nu;
 
-        if !blocks.iter_mut().all(Block::scale) {
+        // Scaling, scaled data and M in one pass, so each cone's F̃ is summed into M
+        // while it is still in cache.
+        normal.band.fill(0.0);
+        let mut inside = true;
+        for b in blocks.iter_mut() {
+            inside = b.scale();
+            if !inside {
+                break;
+            }
+            b.scale_data();
+            b.add_to_normal(&mut normal);
+        }
+        if !inside {
             result.status =
                 ChainStatus::NotConverged(format!("an iterate left the cone at iteration {iter}"));
             break;
         }
-        blocks.iter_mut().for_each(Block::scale_data);
-        match assemble_and_factor(&blocks, &mut normal) {
+        match factor_normal(&blocks, &mut normal) {
             Some(extended) => result.extended_iterations += u32::from(extended),
             None => {
                 result.status = ChainStatus::NotConverged(format!(
@@ -783,58 +925,49 @@ pub fn solve(program: &ConeProgram, settings: &ChainSettings) -> Result<ChainRes
         }
 
         // Predictor: Λ ∘ (Δs̃ + Δz̃) = −Λ², i.e. U = −Λ.
-        let u_aff: Vec<Vec<f64>> = blocks
-            .iter()
-            .map(|b| {
-                let mut u = vec![0.0; b.n * b.n];
-                for i in 0..b.n {
-                    u[i * b.n + i] = -b.lambda[i];
-                }
-                u
-            })
-            .collect();
-        let aff = direction(&blocks, &normal, &r_d, &u_aff, false);
-        let (alpha_p, alpha_d) = step_lengths(&blocks, &aff, 1.0);
-        let mut gap_aff = 0.0;
-        for (c, b) in blocks.iter().enumerate() {
-            let mut sp: Vec<f64> = aff.ds[c].iter().map(|v| alpha_p * v).collect();
-            let mut zp: Vec<f64> = aff.dz[c].iter().map(|v| alpha_d * v).collect();
+        for b in blocks.iter_mut() {
+            b.u.fill(0.0);
             for i in 0..b.n {
-                sp[i * b.n + i] += b.lambda[i];
-                zp[i * b.n + i] += b.lambda[i];
+                b.u[i * b.n + i] = -b.lambda[i];
             }
-            gap_aff += dot(&sp, &zp);
+        }
+        direction(&mut blocks, &normal, &r_d, false);
+        let (alpha_p, alpha_d) = step_lengths(&blocks, false, 1.0);
+        let mut gap_aff = 0.0;
+        for b in &blocks {
+            // ⟨Λ + α_p Δs̃, Λ + α_d Δz̃⟩.
+            gap_aff += alpha_p * alpha_d * dot(&b.ds_aff, &b.dz_aff);
+            for i in 0..b.n {
+                let d = i * b.n + i;
+                gap_aff +=
+                    b.lambda[i] * (b.lambda[i] + alpha_p * b.ds_aff[d] + alpha_d * b.dz_aff[d]);
+            }
         }
         let sigma = (gap_aff / gap).clamp(0.0, 1.0).powi(3);
 
         // Corrector: Λ ∘ U = σμI − Λ² − Δs̃_a ∘ Δz̃_a.
-        let u_cc: Vec<Vec<f64>> = blocks
-            .iter()
-            .enumerate()
-            .map(|(c, b)| {
-                let nb = b.n;
-                let mut prod = vec![0.0; nb * nb];
-                mul(nb, &aff.ds[c], &aff.dz[c], false, &mut prod);
-                let mut rhs = vec![0.0; nb * nb];
-                for j in 0..nb {
-                    for i in 0..nb {
-                        rhs[j * nb + i] = -0.5 * (prod[j * nb + i] + prod[i * nb + j]);
-                    }
-                    rhs[j * nb + j] += sigma * mu - b.lambda[j] * b.lambda[j];
+        for b in blocks.iter_mut() {
+            let nb = b.n;
+            mul(nb, &b.ds_aff, &b.dz_aff, false, &mut b.work);
+            for j in 0..nb {
+                for i in 0..nb {
+                    b.u[j * nb + i] = -0.5 * (b.work[j * nb + i] + b.work[i * nb + j]);
                 }
-                b.solve_lyapunov(&mut rhs);
-                rhs
-            })
-            .collect();
-        let dir = direction(&blocks, &normal, &r_d, &u_cc, true);
-        let (alpha_p, alpha_d) = step_lengths(&blocks, &dir, 1.0 / settings.step_fraction);
+                b.u[j * nb + j] += sigma * mu - b.lambda[j] * b.lambda[j];
+            }
+            let mut u = std::mem::take(&mut b.u);
+            b.solve_lyapunov(&mut u);
+            b.u = u;
+        }
+        let dx = direction(&mut blocks, &normal, &r_d, true);
+        let (alpha_p, alpha_d) = step_lengths(&blocks, true, 1.0 / settings.step_fraction);
         let alpha_p = (settings.step_fraction * alpha_p).min(1.0);
         let alpha_d = (settings.step_fraction * alpha_d).min(1.0);
         last_step = alpha_p.min(alpha_d);
-        axpy(alpha_p, &dir.dx, &mut x);
-        for (c, b) in blocks.iter_mut().enumerate() {
-            axpy(alpha_p, &dir.ds_raw[c], &mut b.s);
-            axpy(alpha_d, &dir.dz_raw[c], &mut b.z);
+        axpy(alpha_p, &dx, &mut x);
+        for b in blocks.iter_mut() {
+            axpy(alpha_p, &b.ds_raw, &mut b.s);
+            axpy(alpha_d, &b.dz_raw, &mut b.z);
             symmetrize(b.n, &mut b.s);
             symmetrize(b.n, &mut b.z);
         }
@@ -854,18 +987,9 @@ pub fn solve(program: &ConeProgram, settings: &ChainSettings) -> Result<ChainRes
 /// program here is of order 1; the starting costs are of order 1e4).
 const DIVERGENCE: f64 = 1e12;
 
-/// Assemble and factor `M`; `Some(true)` if that needed double-double arithmetic,
-/// `None` if even that failed.
-fn assemble_and_factor(blocks: &[Block], normal: &mut Banded) -> Option<bool> {
-    normal.band.fill(0.0);
-    for b in blocks {
-        for (a, &va) in b.vars.iter().enumerate() {
-            let fa = b.f_scaled_k(a);
-            for (c, &vc) in b.vars.iter().enumerate().take(a + 1) {
-                normal.add(va, vc, dot(fa, b.f_scaled_k(c)));
-            }
-        }
-    }
+/// Factor the assembled `M`; `Some(true)` if that needed double-double arithmetic
+/// (reassembling it from the cones), `None` if even that failed.
+fn factor_normal(blocks: &[Block], normal: &mut Banded) -> Option<bool> {
     if normal.factor() {
         return Some(false);
     }
@@ -877,7 +1001,7 @@ fn assemble_and_factor(blocks: &[Block], normal: &mut Banded) -> Option<bool> {
         for (a, &va) in b.vars.iter().enumerate() {
             let fa = b.f_scaled_k(a);
             for (c, &vc) in b.vars.iter().enumerate().take(a + 1) {
-                let v = dot_sym_extended(b.n, fa, b.f_scaled_k(c));
+                let v = packed_dot_extended(b.n, fa, b.f_scaled_k(c));
                 let idx = normal.index(va.max(vc), va.min(vc));
                 band[idx] = band[idx].add(v);
             }
@@ -888,79 +1012,37 @@ fn assemble_and_factor(blocks: &[Block], normal: &mut Banded) -> Option<bool> {
     normal.factor_extended(hi, lo).then_some(true)
 }
 
-/// The Newton direction for the scaled complementarity right-hand side `U`;
-/// `with_raw` also returns the unscaled `ΔS`, `ΔZ` of the step to be taken.
-fn direction(
-    blocks: &[Block],
-    normal: &Banded,
-    r_d: &[f64],
-    u: &[Vec<f64>],
-    with_raw: bool,
-) -> Direction {
+/// `Δx` of the Newton direction for the cones' current `U`, whose per-cone parts
+/// [`Block::finish_direction`] fills in (`corrector` selects which buffers).
+fn direction(blocks: &mut [Block], normal: &Banded, r_d: &[f64], corrector: bool) -> Vec<f64> {
     // M Δx = −r_d − Σ_c F̃_cᵀ(R⁻¹ r_p R⁻ᵀ + U_c).
     let mut dx: Vec<f64> = r_d.iter().map(|v| -v).collect();
-    let shifted: Vec<Vec<f64>> = blocks
-        .iter()
-        .zip(u)
-        .map(|(b, uc)| b.rp_scaled.iter().zip(uc).map(|(a, c)| a + c).collect())
-        .collect();
-    for (b, t) in blocks.iter().zip(&shifted) {
-        for (k, &var) in b.vars.iter().enumerate() {
-            dx[var] -= dot(b.f_scaled_k(k), t);
-        }
+    for b in blocks.iter_mut() {
+        b.add_to_rhs(&mut dx);
     }
     normal.solve(&mut dx);
-    let capacity = if with_raw { blocks.len() } else { 0 };
-    let mut dir = Direction {
-        dx,
-        ds: Vec::with_capacity(blocks.len()),
-        dz: Vec::with_capacity(blocks.len()),
-        ds_raw: Vec::with_capacity(capacity),
-        dz_raw: Vec::with_capacity(capacity),
-    };
-    for ((b, mut dzc), uc) in blocks.iter().zip(shifted).zip(u) {
-        // Δz̃ = F̃Δx + R⁻¹ r_p R⁻ᵀ + U.
-        for (k, &var) in b.vars.iter().enumerate() {
-            axpy(dir.dx[var], b.f_scaled_k(k), &mut dzc);
-        }
-        if with_raw {
-            // ΔS from the constraint itself, ΔS = −r_p − Σ Δx_k F_k, so the primal
-            // residual falls by exactly (1 − α) whatever the rounding in R.
-            let nb = b.n;
-            let mut dsc: Vec<f64> = b.rp.iter().map(|v| -v).collect();
-            for (k, &var) in b.vars.iter().enumerate() {
-                axpy(-dir.dx[var], b.f_k(k), &mut dsc);
-            }
-            let mut work = vec![0.0; nb * nb];
-            let mut scaled = vec![0.0; nb * nb];
-            congruence(nb, &b.r_inv, &dsc, &mut work, &mut scaled);
-            // ΔZ = R⁻ᵀ Δz̃ R⁻¹.
-            let mut raw = vec![0.0; nb * nb];
-            congruence(nb, &transpose(nb, &b.r_inv), &dzc, &mut work, &mut raw);
-            dir.ds.push(scaled);
-            dir.ds_raw.push(dsc);
-            dir.dz_raw.push(raw);
-        } else {
-            // Δs̃ + Δz̃ = U.
-            dir.ds
-                .push(uc.iter().zip(&dzc).map(|(a, c)| a - c).collect());
-        }
-        dir.dz.push(dzc);
+    for b in blocks.iter_mut() {
+        b.finish_direction(&dx, corrector);
     }
-    dir
+    dx
 }
 
 /// The largest steps (≤ `cap`) keeping every `Λ + αΔs̃` (primal) and `Λ + αΔz̃` (dual)
 /// semidefinite. A Cholesky test (n³/6 flops) clears the cones that do not shorten
 /// the step found so far; only the others need their eigenvalues.
-fn step_lengths(blocks: &[Block], dir: &Direction, cap: f64) -> (f64, f64) {
+fn step_lengths(blocks: &[Block], corrector: bool, cap: f64) -> (f64, f64) {
     let (mut p, mut d) = (cap, cap);
-    for (c, b) in blocks.iter().enumerate() {
-        if !is_positive_definite(&b.lambda, &dir.ds[c], p) {
-            p = p.min(max_step(&b.lambda, &dir.ds[c], cap));
+    for b in blocks {
+        let (ds, dz) = if corrector {
+            (&b.ds, &b.dz)
+        } else {
+            (&b.ds_aff, &b.dz_aff)
+        };
+        if !is_positive_definite(&b.lambda, ds, p) {
+            p = p.min(max_step(&b.lambda, ds, cap));
         }
-        if !is_positive_definite(&b.lambda, &dir.dz[c], d) {
-            d = d.min(max_step(&b.lambda, &dir.dz[c], cap));
+        if !is_positive_definite(&b.lambda, dz, d) {
+            d = d.min(max_step(&b.lambda, dz, cap));
         }
     }
     (p, d)
