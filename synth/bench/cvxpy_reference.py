@@ -6,8 +6,8 @@ plant has one definition, in fmu/bicycle/src/plant.rs) and poses, on the same
 grid with the same margins, normalization, objective and tolerances:
   Y_j >= I, (10) and (11) with margin eps at every grid point,
   (9) with +-rho at both ends of every segment, plus 2*alpha*Y,
-  and for the actuator-bound objective [[mu_j, K_j], [K_j', Y_j]] >= 0, mu_j <= t,
-  minimize t + reg/(N+1) * sum_j (mu_j + trace Y_j).
+  and for the actuator-bound objective [[mu_j, K_j], [K_j', Y_j]] >= 0,
+  minimize 1/(N+1) * sum_j (mu_j + reg * trace Y_j)   (synth's lmi::build).
 Prints one JSON line: status, times (build = CVXPY modelling + compilation),
 iterations and the objective.
 """
@@ -40,7 +40,6 @@ def main(path):
     cons = []
     if bound:
         mu = cp.Variable(n_points)
-        t = cp.Variable()
     for j in range(n_points):
         mj = m[j]
         cons.append(y[j] - eye4 >> 0)
@@ -59,9 +58,8 @@ def main(path):
                 for sign in (1.0, -1.0):
                     cons.append(base + sign * dy << -eps * eye4)
     if bound:
-        cons.append(mu <= t)
-        reg = d["regularization"] / n_points
-        objective = cp.Minimize(t + reg * (cp.sum(mu) + sum(cp.trace(yj) for yj in y)))
+        reg = d["regularization"]
+        objective = cp.Minimize((cp.sum(mu) + reg * sum(cp.trace(yj) for yj in y)) / n_points)
     else:
         objective = cp.Minimize(0)
     problem = cp.Problem(objective, cons)
