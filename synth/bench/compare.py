@@ -4,13 +4,15 @@
 usage: compare.py [--grids 100 1000] [--reps 3] [--synth PATH] [--python PATH]
 
 For each grid N it first runs `synth --problem-out` once (warm-up, and the
-scaled plant data the CVXPY script reads), then alternates the two tools
---reps times. Both are timed end to end as a user runs them: a fresh process,
-wall clock, from start to exit. synth's run includes the controllability
-scan, the build, the solve, the verification and writing the schedule;
-the CVXPY run includes starting Python and importing CVXPY, modelling,
-compiling and solving (its in-script build + solve time is shown too).
-Prints medians and ratios as a Markdown table.
+scaled plant data the CVXPY script reads), then alternates three commands
+--reps times: synth as shipped (the banded `chain` solver), `synth --solver
+clarabel` (the same program through Clarabel's general KKT solver), and the
+CVXPY script. All are timed end to end as a user runs them: a fresh process,
+wall clock, from start to exit. synth's runs include the controllability scan,
+the build, the solve, the verification and writing the schedule; the CVXPY run
+includes starting Python and importing CVXPY, modelling, compiling and solving
+(its in-script build + solve time is shown too). Prints medians, ratios and the
+growth from the smallest to the largest grid as Markdown tables.
 """
 import argparse
 import json
@@ -23,12 +25,23 @@ import tempfile
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+SUMMARY = re.compile(r"synth: (\w+) (\w+) in (\d+) iterations, build ([\d.]+) s, solve ([\d.]+) s")
 
 
 def timed(cmd, env):
     start = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
     return time.perf_counter() - start, proc
+
+
+def run_synth(cmd, env, label):
+    wall, proc = timed(cmd, env)
+    m = SUMMARY.search(proc.stderr)
+    if proc.returncode != 0 or m is None:
+        sys.exit(f"{label} failed:\n{proc.stderr}")
+    objective = re.search(r"objective ([-\d.e+]+)", proc.stderr)
+    return {"wall": wall, "solver": m.group(1), "status": m.group(2), "iterations": int(m.group(3)),
+            "solve": float(m.group(5)), "objective": float(objective.group(1)) if objective else float("nan")}
 
 
 def main():
@@ -38,54 +51,71 @@ def main():
     ap.add_argument("--synth", default=os.path.join(HERE, "..", "..", "target", "release", "synth"))
     ap.add_argument("--python", default=sys.executable)
     args = ap.parse_args()
-    # One BLAS thread for both: the dense blocks are 4x4 to 8x8, where threads only add overhead.
+    # One BLAS thread for all: the dense blocks are 4x4 to 8x8, where threads only add overhead.
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    med = statistics.median
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.grids:
             problem = os.path.join(tmp, f"problem-{n}.json")
             out = os.path.join(tmp, f"schedule-{n}.json")
-            synth_cmd = [args.synth, "--grid", str(n), "--quiet", "--out", out]
-            _, warm = timed(synth_cmd + ["--problem-out", problem], env)
-            if warm.returncode != 0:
-                sys.exit(f"synth --grid {n} failed:\n{warm.stderr}")
+            chain_cmd = [args.synth, "--grid", str(n), "--quiet", "--out", out]
+            clarabel_cmd = chain_cmd + ["--solver", "clarabel"]
+            run_synth(chain_cmd + ["--problem-out", problem], env, f"synth --grid {n}")
             ref_cmd = [args.python, os.path.join(HERE, "cvxpy_reference.py"), problem]
-            s_wall, s_solve, s_iter, c_wall, c_inner, c_solve, c_iter, c_status = [], [], [], [], [], [], [], set()
+            chain, clarabel, cvx = [], [], []
             for rep in range(args.reps):
-                wall, proc = timed(synth_cmd, env)
-                if proc.returncode != 0:
-                    sys.exit(f"synth --grid {n} failed:\n{proc.stderr}")
-                m = re.search(r"clarabel (\w+) in (\d+) iterations, build ([\d.]+) s, solve ([\d.]+) s", proc.stderr)
-                s_wall.append(wall)
-                s_solve.append(float(m.group(4)))
-                s_iter.append(int(m.group(2)))
+                chain.append(run_synth(chain_cmd, env, f"synth --grid {n}"))
+                clarabel.append(run_synth(clarabel_cmd, env, f"synth --grid {n} --solver clarabel"))
                 wall, proc = timed(ref_cmd, env)
-                res = json.loads(proc.stdout.strip().splitlines()[-1])
-                c_wall.append(wall)
-                c_inner.append(res["build_and_solve_s"])
-                c_solve.append(res["solve_time_s"])
-                c_iter.append(res["iterations"])
-                c_status.add(res["status"])
+                # The script exits 1 when CVXPY's status is not "optimal"; the status is reported.
+                lines = proc.stdout.strip().splitlines()
+                if not lines:
+                    sys.exit(f"cvxpy_reference.py failed:\n{proc.stderr}")
+                res = json.loads(lines[-1])
+                cvx.append({"wall": wall, "inner": res["build_and_solve_s"], "solve": res["solve_time_s"],
+                            "iterations": res["iterations"], "status": res["status"]})
                 print(
-                    f"N={n} rep {rep + 1}: synth {s_wall[-1]:.2f} s (solve {s_solve[-1]:.2f} s, {s_iter[-1]} it); "
-                    f"cvxpy {c_wall[-1]:.2f} s (build+solve {c_inner[-1]:.2f} s, solve {c_solve[-1]:.2f} s, "
-                    f"{c_iter[-1]} it, {res['status']})",
+                    f"N={n} rep {rep + 1}: synth {chain[-1]['wall']:.2f} s ({chain[-1]['solver']} "
+                    f"{chain[-1]['iterations']} it, solve {chain[-1]['solve']:.2f} s); "
+                    f"synth --solver clarabel {clarabel[-1]['wall']:.2f} s ({clarabel[-1]['iterations']} it); "
+                    f"cvxpy {wall:.2f} s (build+solve {res['build_and_solve_s']:.2f} s, solve "
+                    f"{res['solve_time_s']:.2f} s, {res['iterations']} it, {res['status']}); objectives "
+                    f"{chain[-1]['objective']:.6f} / {clarabel[-1]['objective']:.6f} / {res['objective']:.6f}",
                     file=sys.stderr,
                     flush=True,
                 )
-            med = statistics.median
-            rows.append(
-                (n, med(s_wall), med(s_solve), med(s_iter), med(c_wall), med(c_inner), med(c_solve), med(c_iter),
-                 "/".join(sorted(c_status)))
-            )
-    print(f"medians of {args.reps} runs, OPENBLAS_NUM_THREADS=1, {os.cpu_count()} cores\n")
-    print("| N | synth end to end (s) | synth Clarabel solve (s) | synth iterations | CVXPY end to end (s) "
-          "| CVXPY build + solve in script (s) | CVXPY Clarabel solve (s) | CVXPY iterations | CVXPY status "
-          "| speed-up end to end | speed-up vs in-script |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|")
-    for n, sw, ss, si, cw, ci, cs, cit, st in rows:
-        print(f"| {n} | {sw:.2f} | {ss:.2f} | {si:.0f} | {cw:.2f} | {ci:.2f} | {cs:.2f} | {cit:.0f} | {st} "
-              f"| {cw / sw:.1f}× | {ci / sw:.1f}× |")
+            if any(c["solver"] != "chain" for c in chain):
+                sys.exit(f"N={n}: synth fell back to Clarabel; the table would not measure the chain solver")
+            rows.append({
+                "n": n,
+                "chain": med(c["wall"] for c in chain),
+                "chain_solve": med(c["solve"] for c in chain),
+                "chain_it": med(c["iterations"] for c in chain),
+                "clarabel": med(c["wall"] for c in clarabel),
+                "clarabel_it": med(c["iterations"] for c in clarabel),
+                "cvx": med(c["wall"] for c in cvx),
+                "cvx_inner": med(c["inner"] for c in cvx),
+                "cvx_solve": med(c["solve"] for c in cvx),
+                "cvx_it": med(c["iterations"] for c in cvx),
+                "cvx_status": "/".join(sorted({c["status"] for c in cvx})),
+            })
+    print(f"medians of {args.reps} runs, OPENBLAS_NUM_THREADS=1, {os.cpu_count()} cores, one thread each\n")
+    print("| N | synth (s) | its solve (s) | iterations | synth --solver clarabel (s) | iterations "
+          "| CVXPY + Clarabel (s) | in script (s) | its Clarabel solve (s) | iterations | status "
+          "| speed-up vs CVXPY | vs synth --solver clarabel |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|")
+    for r in rows:
+        print(f"| {r['n']} | {r['chain']:.2f} | {r['chain_solve']:.2f} | {r['chain_it']:.0f} | {r['clarabel']:.2f} "
+              f"| {r['clarabel_it']:.0f} | {r['cvx']:.2f} | {r['cvx_inner']:.2f} | {r['cvx_solve']:.2f} "
+              f"| {r['cvx_it']:.0f} | {r['cvx_status']} | {r['cvx'] / r['chain']:.1f}× "
+              f"| {r['clarabel'] / r['chain']:.1f}× |")
+    if len(rows) > 1:
+        lo, hi = rows[0], rows[-1]
+        print(f"\ngrowth from N = {lo['n']} to N = {hi['n']} ({hi['n'] / lo['n']:.0f}× the grid): synth "
+              f"{hi['chain'] / lo['chain']:.1f}× (solve {hi['chain_solve'] / lo['chain_solve']:.1f}×, "
+              f"per iteration {hi['chain_solve'] / hi['chain_it'] / (lo['chain_solve'] / lo['chain_it']):.1f}×), "
+              f"synth --solver clarabel {hi['clarabel'] / lo['clarabel']:.1f}×, CVXPY {hi['cvx'] / lo['cvx']:.1f}×")
 
 
 if __name__ == "__main__":

@@ -980,6 +980,12 @@ pub fn solve(program: &ConeProgram, settings: &ChainSettings) -> Result<ChainRes
     }
     result.x = x;
     result.solve_time = start.elapsed().as_secs_f64();
+    if settings.verbose {
+        println!(
+            "chain: {:?} after {} iterations ({:.3} s), {} of them with double-double normal equations",
+            result.status, result.iterations, result.solve_time, result.extended_iterations
+        );
+    }
     Ok(result)
 }
 
