@@ -75,3 +75,58 @@ fn an_infeasible_request_reaches_clarabels_certificate_through_the_chain_solver(
         Ok(_) => panic!("expected infeasible, got a schedule"),
     }
 }
+
+#[test]
+fn chain_and_clarabel_agree_across_the_settings_space() {
+    // Coarse grids (N = 20) keep this quick; these are the solves only, not verified.
+    let base = Settings {
+        intervals: 20,
+        ..Settings::default()
+    };
+    let variants = [
+        ("defaults", base.clone()),
+        (
+            "v_min 0.5",
+            Settings {
+                v_min: 0.5,
+                ..base.clone()
+            },
+        ),
+        (
+            "decay rate 0.1",
+            Settings {
+                decay_rate: 0.1,
+                ..base.clone()
+            },
+        ),
+        (
+            "zeta 0.3, omega_n 10",
+            Settings {
+                zeta: 0.3,
+                omega_n: 10.0,
+                ..base.clone()
+            },
+        ),
+        (
+            "rho 2",
+            Settings {
+                rho: 2.0,
+                ..base.clone()
+            },
+        ),
+    ];
+    for (name, settings) in variants {
+        let chain = run(&settings, SolverChoice::Chain);
+        let clarabel = run(&settings, SolverChoice::Clarabel);
+        assert_eq!(chain.solver.fallback, None, "{name}: chain fell back");
+        // Measured: at most 1e-6 relative apart; 1e-5 as in the test above.
+        let rel =
+            (chain.solver.objective - clarabel.solver.objective).abs() / clarabel.solver.objective;
+        assert!(
+            rel < 1e-5,
+            "{name}: objectives {} vs {}",
+            chain.solver.objective,
+            clarabel.solver.objective
+        );
+    }
+}
