@@ -36,7 +36,8 @@ pub struct ChainSettings {
     pub tol_gap_rel: f64,
     /// Fraction of the distance to the cone boundary a step may take.
     pub step_fraction: f64,
-    /// Factor on SDPT3's starting slack `S₀ = η I` (see [`Block::new`]).
+    /// Factor on SDPT3's starting slack: `S₀ = start_factor · η I` in every cone, with
+    /// `η = max(10, √n, ‖B‖, maxₖ ‖F_k‖)`.
     pub start_factor: f64,
     /// Print one line per iteration on standard output.
     pub verbose: bool,
