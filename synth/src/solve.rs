@@ -1,4 +1,4 @@
-//! Solving the assembled LMIs with Clarabel and reading back `Y_j`, `K_bar_j`.
+//! Solving the assembled LMIs (the chain solver, then Clarabel if needed) and reading back `Y_j`, `K_bar_j`.
 
 use crate::chain::{self, ChainSettings, ChainStatus};
 use crate::controllability::{self, Pbh};
@@ -116,34 +116,33 @@ pub fn solve(settings: &Settings, options: &SolveOptions) -> Result<(Schedule, P
             ..ChainSettings::default()
         };
         match chain::solve(&program, &chain_settings) {
-            Ok(run) if run.status == ChainStatus::Solved => {
-                let report = SolverReport {
-                    name: SolverChoice::Chain.name().into(),
-                    fallback: None,
-                    status: "Solved".into(),
-                    iterations: run.iterations,
-                    build_time,
-                    solve_time: run.solve_time,
-                    res_primal: run.res_primal,
-                    res_dual: run.res_dual,
-                    gap_rel: run.gap_rel,
-                    objective: run.objective,
-                    variables: program.n_vars,
-                    rows: program.n_rows(),
-                    attempts: 0,
-                    equilibrated: false,
-                };
-                return Ok((extract(settings, &layout, &run.x, v, report), pbh));
-            }
-            Ok(run) => {
-                solve_time += run.solve_time;
-                let ChainStatus::NotConverged(why) = run.status else {
-                    unreachable!("Solved is handled above")
-                };
-                fallback = Some(format!(
-                    "chain did not converge ({why}); Clarabel solved instead"
-                ));
-            }
+            Ok(run) => match run.status {
+                ChainStatus::Solved => {
+                    let report = SolverReport {
+                        name: SolverChoice::Chain.name().into(),
+                        fallback: None,
+                        status: "Solved".into(),
+                        iterations: run.iterations,
+                        build_time,
+                        solve_time: run.solve_time,
+                        res_primal: run.res_primal,
+                        res_dual: run.res_dual,
+                        gap_rel: run.gap_rel,
+                        objective: run.objective,
+                        variables: program.n_vars,
+                        rows: program.n_rows(),
+                        attempts: 0,
+                        equilibrated: false,
+                    };
+                    return Ok((extract(settings, &layout, &run.x, v, report), pbh));
+                }
+                ChainStatus::NotConverged(why) => {
+                    solve_time += run.solve_time;
+                    fallback = Some(format!(
+                        "chain did not converge ({why}); Clarabel solved instead"
+                    ));
+                }
+            },
             Err(why) => {
                 fallback = Some(format!(
                     "chain cannot take this program ({why}); Clarabel solved instead"
