@@ -237,16 +237,6 @@ fn congruence(n: usize, p: &[f64], x: &[f64], work: &mut [f64], out: &mut [f64])
     mul(n, work, p, true, out);
 }
 
-fn transpose(n: usize, a: &[f64]) -> Vec<f64> {
-    let mut t = vec![0.0; n * n];
-    for i in 0..n {
-        for j in 0..n {
-            t[j * n + i] = a[i * n + j];
-        }
-    }
-    t
-}
-
 fn identity(n: usize, c: f64) -> Vec<f64> {
     let mut m = vec![0.0; n * n];
     for i in 0..n {
@@ -425,11 +415,6 @@ impl Banded {
     }
 }
 
-/// Length of the packed triangle of an `n×n` symmetric matrix in [`pack`]'s layout.
-fn packed_len(n: usize) -> usize {
-    n * (n + 1) / 2
-}
-
 /// Pack a symmetric matrix as its diagonal followed by its strict upper triangle
 /// (column by column), so that `trace(A B) = a_d·b_d + 2 a_o·b_o` ([`packed_dot`])
 /// with the factor 2 exact, which the double-double sums need.
@@ -490,6 +475,7 @@ struct Block {
     z: Vec<f64>,
     // Nesterov–Todd scaling: R⁻¹ S R⁻ᵀ = Rᵀ Z R = diag(lambda).
     r_inv: Vec<f64>,
+    r_inv_t: Vec<f64>,
     lambda: Vec<f64>,
     // F̃_k = R⁻¹ F_k R⁻ᵀ packed, the primal residual r_p = Σ x F + S − B and R⁻¹ r_p R⁻ᵀ.
     f_scaled: Vec<f64>,
@@ -588,12 +574,13 @@ impl Block {
             s: identity(n, start_factor * eta),
             z: identity(n, xi),
             r_inv: identity(n, 1.0),
+            r_inv_t: identity(n, 1.0),
             lambda: vec![1.0; n],
-            f_scaled: vec![0.0; k * packed_len(n)],
+            f_scaled: vec![0.0; k * psd::triangle_len(n)],
             rp: square(),
             rp_scaled: square(),
             u: square(),
-            shifted: vec![0.0; packed_len(n)],
+            shifted: vec![0.0; psd::triangle_len(n)],
             ds_aff: square(),
             dz_aff: square(),
             ds: square(),
@@ -607,7 +594,7 @@ impl Block {
     }
 
     fn f_scaled_k(&self, k: usize) -> &[f64] {
-        let t = packed_len(self.n);
+        let t = psd::triangle_len(self.n);
         &self.f_scaled[k * t..(k + 1) * t]
     }
 
@@ -646,13 +633,14 @@ impl Block {
             r_inv.row_mut(i).scale_mut(1.0 / (l * l.sqrt()));
         }
         self.r_inv.copy_from_slice(r_inv.as_slice());
+        self.r_inv_t.copy_from_slice(r_inv.transpose().as_slice());
         true
     }
 
     /// `F̃_k = R⁻¹ F_k R⁻ᵀ` (packed) and `R⁻¹ r_p R⁻ᵀ`.
     fn scale_data(&mut self) {
         let n = self.n;
-        let t = packed_len(n);
+        let t = psd::triangle_len(n);
         let p = &self.r_inv;
         for (k, entries) in self.f.iter().enumerate() {
             let dense = &mut self.dense;
@@ -706,7 +694,7 @@ impl Block {
     /// whatever the rounding in R), `Δs̃ = R⁻¹ ΔS R⁻ᵀ` and `ΔZ = R⁻ᵀ Δz̃ R⁻¹`.
     fn finish_direction(&mut self, dx: &[f64], corrector: bool) {
         let n = self.n;
-        let t = packed_len(n);
+        let t = psd::triangle_len(n);
         for (k, &var) in self.vars.iter().enumerate() {
             axpy(
                 dx[var],
@@ -733,8 +721,7 @@ impl Block {
             add_sparse(n, -dx[var], entries, &mut self.ds_raw);
         }
         congruence(n, &self.r_inv, &self.ds_raw, &mut self.work, &mut self.ds);
-        let r_inv_t = transpose(n, &self.r_inv);
-        congruence(n, &r_inv_t, &self.dz, &mut self.work, &mut self.dz_raw);
+        congruence(n, &self.r_inv_t, &self.dz, &mut self.work, &mut self.dz_raw);
     }
 
     /// Overwrite `rhs` with `U` solving `Λ ∘ U = rhs`, `X ∘ Y = (XY + YX)/2`.

@@ -14,6 +14,17 @@ fn run(settings: &Settings, solver: SolverChoice) -> synth::Schedule {
     }
 }
 
+/// Both solvers stop at a gap of 1e-8, but Clarabel's reported objective moves by up
+/// to 7e-6 (relative) between its own configurations (equilibration on / off, N = 100):
+/// 1e-5 relative separates that from any difference in the problem solved.
+fn assert_same_objective(case: &str, chain: &synth::Schedule, clarabel: &synth::Schedule) {
+    let (a, b) = (chain.solver.objective, clarabel.solver.objective);
+    assert!(
+        (a - b).abs() < 1e-5 * b.abs(),
+        "{case}: objectives {a} (chain) vs {b} (clarabel)"
+    );
+}
+
 #[test]
 fn chain_and_clarabel_agree_on_the_default_lmis() {
     let settings = Settings::default();
@@ -32,17 +43,8 @@ fn chain_and_clarabel_agree_on_the_default_lmis() {
             "{report:?}"
         );
     }
-    // Both stop at a gap of 1e-8, but Clarabel's reported objective moves by up to
-    // 7e-6 (relative) between its own configurations (equilibration on / off, N = 100);
-    // measured here: 1.2e-6. 1e-5 separates that from any difference in the problem.
-    let rel =
-        (chain.solver.objective - clarabel.solver.objective).abs() / clarabel.solver.objective;
-    assert!(
-        rel < 1e-5,
-        "objectives {} vs {}",
-        chain.solver.objective,
-        clarabel.solver.objective
-    );
+    // Measured here: 1.2e-6 apart.
+    assert_same_objective("defaults", &chain, &clarabel);
     // Gains within 1e-3 of the largest gain at each speed, as for the committed file.
     for (j, (a, b)) in chain.k.iter().zip(&clarabel.k).enumerate() {
         let scale = a.abs().max().max(1.0);
@@ -119,14 +121,7 @@ fn chain_and_clarabel_agree_across_the_settings_space() {
         let chain = run(&settings, SolverChoice::Chain);
         let clarabel = run(&settings, SolverChoice::Clarabel);
         assert_eq!(chain.solver.fallback, None, "{name}: chain fell back");
-        // Measured: at most 1e-6 relative apart; 1e-5 as in the test above.
-        let rel =
-            (chain.solver.objective - clarabel.solver.objective).abs() / clarabel.solver.objective;
-        assert!(
-            rel < 1e-5,
-            "{name}: objectives {} vs {}",
-            chain.solver.objective,
-            clarabel.solver.objective
-        );
+        // Measured: at most 1e-6 apart.
+        assert_same_objective(name, &chain, &clarabel);
     }
 }
