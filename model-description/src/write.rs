@@ -52,24 +52,26 @@ pub(crate) fn document(
         .map_err(|e| DescriptionError(format!("modelDescription.xml is not UTF-8: {e}")))
 }
 
+fn tag<'a>(name: &'a str, attributes: &'a [(&str, String)]) -> BytesStart<'a> {
+    BytesStart::new(name).with_attributes(attributes.iter().map(|(k, v)| (*k, v.as_str())))
+}
+
+/// `<name attributes/>`.
 fn element<W: io::Write>(
     xml: &mut Writer<W>,
     name: &str,
     attributes: &[(&str, String)],
 ) -> io::Result<()> {
-    let start =
-        BytesStart::new(name).with_attributes(attributes.iter().map(|(k, v)| (*k, v.as_str())));
-    xml.write_event(Event::Empty(start))
+    xml.write_event(Event::Empty(tag(name, attributes)))
 }
 
+/// `<name attributes>`, to be closed by [`close`].
 fn open<W: io::Write>(
     xml: &mut Writer<W>,
     name: &str,
     attributes: &[(&str, String)],
 ) -> io::Result<()> {
-    let start =
-        BytesStart::new(name).with_attributes(attributes.iter().map(|(k, v)| (*k, v.as_str())));
-    xml.write_event(Event::Start(start))
+    xml.write_event(Event::Start(tag(name, attributes)))
 }
 
 fn close<W: io::Write>(xml: &mut Writer<W>, name: &str) -> io::Result<()> {
