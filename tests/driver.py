@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pytest
 from fmpy.fmi2 import (
     FMU2Slave,
     calloc,
@@ -71,6 +72,23 @@ _instance_counter = itertools.count()
 
 def unique_instance_name(prefix: str = "bicycle") -> str:
     return f"{prefix}-{next(_instance_counter)}"
+
+
+def refused_instantiation(fmu_class, unzipdir, model_description, guid: str, instance_name: str) -> list[LogRecord]:
+    """Instantiate `fmu_class` (FMU2Slave or FMU2Model), which must fail; the log records it left."""
+    fmu = fmu_class(
+        guid=guid,
+        unzipDirectory=str(unzipdir),
+        modelIdentifier=model_description.coSimulation.modelIdentifier,
+        instanceName=instance_name,
+    )
+    since = len(FmuLog.records)
+    try:
+        with pytest.raises(Exception, match="Failed to instantiate"):
+            fmu.instantiate(callbacks=FmuLog.callbacks)
+    finally:
+        fmu.freeLibrary()
+    return FmuLog.records[since:]
 
 
 # --------------------------------------------------------------------------- an fmpy driver

@@ -16,7 +16,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CoSimulation, fmi2False
 
-from driver import FmuLog, run_fresh, unique_instance_name
+from driver import FmuLog, refused_instantiation, run_fresh, unique_instance_name
 from reference import constant_segments
 
 FMI2_ERROR = 3
@@ -77,20 +77,10 @@ def new_records(since: int):
 def test_wrong_guid_is_refused(unzipdir, model_description):
     wrong_guid = "{00000000-0000-0000-0000-000000000000}"
     assert wrong_guid != model_description.guid
-    name = unique_instance_name("wrong-guid")
-    slave = FMU2Slave(
-        guid=wrong_guid,
-        unzipDirectory=str(unzipdir),
-        modelIdentifier=model_description.coSimulation.modelIdentifier,
-        instanceName=name,
+    records = refused_instantiation(
+        FMU2Slave, unzipdir, model_description, wrong_guid, unique_instance_name("wrong-guid")
     )
-    since = len(FmuLog.records)
-    try:
-        with pytest.raises(Exception, match="Failed to instantiate"):
-            slave.instantiate(callbacks=FmuLog.callbacks)
-    finally:
-        slave.freeLibrary()
-    assert_logged(new_records(since), "fmi2Instantiate", wrong_guid)
+    assert_logged(records, "fmi2Instantiate", wrong_guid)
 
 
 @pytest.mark.parametrize("instance_name", [None, ""], ids=["NULL", "empty"])
@@ -119,20 +109,10 @@ def test_missing_instance_name_is_refused(unzipdir, model_description, instance_
 
 
 def test_model_exchange_is_refused(unzipdir, model_description):
-    name = unique_instance_name("model-exchange")
-    model = FMU2Model(
-        guid=model_description.guid,
-        unzipDirectory=str(unzipdir),
-        modelIdentifier=model_description.coSimulation.modelIdentifier,
-        instanceName=name,
+    records = refused_instantiation(
+        FMU2Model, unzipdir, model_description, model_description.guid, unique_instance_name("model-exchange")
     )
-    since = len(FmuLog.records)
-    try:
-        with pytest.raises(Exception, match="Failed to instantiate"):
-            model.instantiate(callbacks=FmuLog.callbacks)
-    finally:
-        model.freeLibrary()
-    assert_logged(new_records(since), "fmi2Instantiate")
+    assert_logged(records, "fmi2Instantiate")
 
 
 # Model Exchange functions exist (conformance test) and refuse to work on a co-simulation instance.

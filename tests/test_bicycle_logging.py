@@ -8,7 +8,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from driver import FmuLog, unique_instance_name
+from driver import refused_instantiation, unique_instance_name
 from reference import constant_segments
 
 FMI2_OK = 0
@@ -53,17 +53,8 @@ def test_percent_signs_in_a_message_are_not_a_format(unzipdir, model_description
     # and "%d" a number; the FMU must pass its message as the argument of "%s".
     # ("%s" or "%n" here could crash the process if the FMU got it wrong: not tried.)
     percent_guid = "{100%%-%d-sure}"
-    slave = FMU2Slave(
-        guid=percent_guid,
-        unzipDirectory=str(unzipdir),
-        modelIdentifier=model_description.coSimulation.modelIdentifier,
-        instanceName=unique_instance_name("percent-%%-%d"),
+    records = refused_instantiation(
+        FMU2Slave, unzipdir, model_description, percent_guid, unique_instance_name("percent-%%-%d")
     )
-    since = len(FmuLog.records)
-    try:
-        with pytest.raises(Exception, match="Failed to instantiate"):
-            slave.instantiate(callbacks=FmuLog.callbacks)
-    finally:
-        slave.freeLibrary()
-    messages = [r.message for r in FmuLog.records[since:]]
+    messages = [r.message for r in records]
     assert any(percent_guid in m for m in messages), messages
