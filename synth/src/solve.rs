@@ -149,11 +149,6 @@ pub fn solve(settings: &Settings, options: &SolveOptions) -> Result<(Schedule, P
                 ))
             }
         }
-        if options.verbose {
-            if let Some(why) = &fallback {
-                println!("synth: {why}");
-            }
-        }
     }
     let (p, a) = program.matrices();
     let mut attempts = 0;
