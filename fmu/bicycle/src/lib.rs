@@ -3,10 +3,9 @@
 //!
 //! - the plant, eq. (2)–(4) of the paper (`A(v)`, `B`, `E`), is [`lpv::plant`],
 //!   the definition the synthesis uses too;
-//! - [`discretization`]: the exact zero-order-hold step;
+//! - [`lpv::discretization`]: the exact zero-order-hold step;
 //! - [`model`]: the variables and the FMI model built from the two.
 
-pub mod discretization;
 pub mod docs;
 pub mod model;
 

@@ -1,7 +1,7 @@
 //! BicycleLPV as an FMI model: its variables and its exact step.
 
-use crate::discretization::Discretization;
 use fmi2::{Logger, Model, ModelError, Values};
+use lpv::discretization::Discretization;
 use lpv::plant;
 use model_description::{
     units, Causality as C, DefaultExperiment, Initial, ModelDescription, RealRef, ScalarVariable,
@@ -131,7 +131,7 @@ pub struct Bicycle {
 impl Bicycle {
     /// The discretization for speed `v` and step `h`, recomputed only when either
     /// changes; `None` when `A(v) h` is too large to exponentiate (see
-    /// [`crate::discretization::MAX_EXPONENT_NORM`]).
+    /// [`lpv::discretization::MAX_EXPONENT_NORM`]).
     fn discretization(&mut self, v: f64, h: f64) -> Option<&Discretization> {
         let stale = !matches!(&self.cache, Some(c) if c.v == v && c.h == h);
         if stale {
@@ -167,7 +167,7 @@ impl Model for Bicycle {
         let Some(discretization) = self.discretization(v, h) else {
             return Err(ModelError::error(format!(
                 "cannot step from t = {time} with v = {v} and h = {h}: the matrix A(v)·h is beyond what the exact discretization can compute (1-norm above {:e})",
-                crate::discretization::MAX_EXPONENT_NORM
+                lpv::discretization::MAX_EXPONENT_NORM
             )));
         };
         let next = discretization.step(&x, &u);

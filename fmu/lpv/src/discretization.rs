@@ -82,8 +82,8 @@ mod tests {
     #[test]
     fn two_half_steps_equal_one_full_step() {
         // The semigroup property holds for the exact solution, not for Euler.
-        let a = lpv::plant::a_matrix(2.0);
-        let g = Matrix4x2::from_columns(&[lpv::plant::b_matrix(), lpv::plant::e_matrix()]);
+        let a = crate::plant::a_matrix(2.0);
+        let g = Matrix4x2::from_columns(&[crate::plant::b_matrix(), crate::plant::e_matrix()]);
         let (x, u) = (Vector4::new(0.1, -0.05, 0.2, 0.0), Vector2::new(0.3, -1.0));
         let full = Discretization::new(&a, &g, 0.02).step(&x, &u);
         let half = Discretization::new(&a, &g, 0.01);
@@ -93,19 +93,19 @@ mod tests {
 
     #[test]
     fn checked_refuses_what_exp_cannot_finish_and_agrees_elsewhere() {
-        let g = Matrix4x2::from_columns(&[lpv::plant::b_matrix(), lpv::plant::e_matrix()]);
-        let a = lpv::plant::a_matrix(3.0);
+        let g = Matrix4x2::from_columns(&[crate::plant::b_matrix(), crate::plant::e_matrix()]);
+        let a = crate::plant::a_matrix(3.0);
         assert_eq!(
             Discretization::checked(&a, &g, 0.01),
             Some(Discretization::new(&a, &g, 0.01))
         );
         // Found by the deserialize fuzz target: at v = -2.04e40 (h = 0.01) the
         // unchecked exponential never returns.
-        let huge = lpv::plant::a_matrix(-2.0416942015256308e40);
+        let huge = crate::plant::a_matrix(-2.0416942015256308e40);
         assert_eq!(Discretization::checked(&huge, &g, 0.01), None);
         assert_eq!(Discretization::checked(&a, &g, f64::MAX), None);
         assert_eq!(
-            Discretization::checked(&lpv::plant::a_matrix(1e200), &g, 0.01),
+            Discretization::checked(&crate::plant::a_matrix(1e200), &g, 0.01),
             None
         );
     }
