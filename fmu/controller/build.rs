@@ -18,15 +18,7 @@ fn main() {
 
 fn run() -> Result<(), String> {
     let manifest = PathBuf::from(env("CARGO_MANIFEST_DIR")?);
-    let path = match std::env::var_os("RIDERLESS_SCHEDULE") {
-        Some(p) if !p.is_empty() => PathBuf::from(p),
-        _ => manifest.join("../../synth/schedule/default.json"),
-    };
-    println!("cargo:rerun-if-env-changed=RIDERLESS_SCHEDULE");
-    println!("cargo:rerun-if-changed={}", path.display());
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| format!("cannot read the schedule {}: {e}", path.display()))?;
-    let schedule = Schedule::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (path, text, schedule) = lpv::schedule::for_build(&manifest)?;
     let segments = schedule
         .y
         .windows(2)

@@ -109,6 +109,49 @@ pub const N_M_S_PER_RAD: CatalogUnit = CatalogUnit {
     display: None,
 };
 
+/// Mass, the unit of `K2` in the Whipple model's `v² K2 q`.
+pub const KG: CatalogUnit = CatalogUnit {
+    name: "kg",
+    base_unit: BaseUnit {
+        kg: 1,
+        ..BaseUnit::ONE
+    },
+    display: None,
+};
+
+/// Mass times length, the unit of `C1` and `K0` in the Whipple model.
+pub const KG_M: CatalogUnit = CatalogUnit {
+    name: "kg.m",
+    base_unit: BaseUnit {
+        kg: 1,
+        m: 1,
+        ..BaseUnit::ONE
+    },
+    display: None,
+};
+
+/// Moment of inertia, the unit of the Whipple model's mass matrix `M`.
+pub const KG_M2: CatalogUnit = CatalogUnit {
+    name: "kg.m2",
+    base_unit: BaseUnit {
+        kg: 1,
+        m: 2,
+        ..BaseUnit::ONE
+    },
+    display: None,
+};
+
+/// Acceleration, the unit of gravity `g`.
+pub const M_PER_S2: CatalogUnit = CatalogUnit {
+    name: "m/s2",
+    base_unit: BaseUnit {
+        m: 1,
+        s: -2,
+        ..BaseUnit::ONE
+    },
+    display: None,
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,6 +177,19 @@ mod tests {
         assert_eq!(dims(N_M), [1, 2, -2, 0]);
         assert_eq!(dims(N_M_PER_RAD), sum(dims(N_M), dims(RAD), -1));
         assert_eq!(dims(N_M_S_PER_RAD), sum(dims(N_M_PER_RAD), dims(S), 1));
+        // The Whipple model's terms are torques: M q'' (kg m² · 1/s²), v C1 q'
+        // (m/s · kg m · 1/s), g K0 q (m/s² · kg m), v² K2 q (m²/s² · kg).
+        let torque = dims(N_M);
+        assert_eq!(sum(dims(KG_M2), [0, 0, -2, 0], 1), torque);
+        assert_eq!(
+            sum(sum(dims(M_PER_S), dims(KG_M), 1), [0, 0, -1, 0], 1),
+            torque
+        );
+        assert_eq!(sum(dims(M_PER_S2), dims(KG_M), 1), torque);
+        assert_eq!(
+            sum(sum(dims(M_PER_S), dims(M_PER_S), 1), dims(KG), 1),
+            torque
+        );
     }
 
     #[test]

@@ -19,6 +19,16 @@ CONTRACT_VARIABLES = {
     "phi_dot": ("output", "continuous", "exact", 0.0, "rad/s", ANY),
     "delta_dot": ("output", "continuous", "exact", 0.0, "rad/s", ANY),
 }
+# The bicycle's canonical matrices (start values: the packaged bicycle's, checked in
+# test_bicycle_parameters.py).
+_MATRIX_UNITS = {"M": "kg.m2", "C1": "kg.m", "K0": "kg.m", "K2": "kg"}
+CONTRACT_VARIABLES |= {
+    f"{m}_{i}{j}": ("parameter", "fixed", "exact", ANY, unit, ANY)
+    for m, unit in _MATRIX_UNITS.items()
+    for i in (1, 2)
+    for j in (1, 2)
+}
+CONTRACT_VARIABLES["g"] = ("parameter", "fixed", "exact", 9.81, "m/s2", ANY)
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +49,7 @@ def test_variable_matches_contract(scalar_variables, name):
     assert attributes.get("causality") == causality
     assert attributes.get("variability", "continuous") == variability
     assert attributes.get("initial") == initial  # inputs must have no initial attribute at all
-    assert "start" in real and float(real["start"]) == start
+    assert "start" in real and (start is ANY or float(real["start"]) == start)
     assert real.get("unit") == unit
     if display_unit is not ANY:
         assert real.get("displayUnit") == display_unit

@@ -15,7 +15,7 @@ pub(crate) mod record;
 mod whipple;
 
 #[cfg(feature = "serde")]
-pub use file::{BicycleFile, Source};
+pub use file::{BicycleFile, Source, SHIPPED};
 pub use whipple::Whipple;
 
 use crate::LpvError;
@@ -34,6 +34,27 @@ pub struct Canonical {
     pub k2: Matrix2<f64>,
     /// Gravity `g` (N/kg).
     pub g: f64,
+}
+
+/// The canonical matrices by name, in the order [`Canonical::parameters`] lists
+/// them: name, unit, and what the matrix is.
+pub const MATRICES: [(&str, &str, &str); 4] = [
+    ("M", "kg.m2", "mass matrix"),
+    ("C1", "kg.m", "damping matrix per unit speed (v C1 q')"),
+    ("K0", "kg.m", "stiffness matrix per unit gravity (g K0 q)"),
+    (
+        "K2",
+        "kg",
+        "stiffness matrix per unit speed squared (v^2 K2 q)",
+    ),
+];
+
+/// The parameter name of entry `(i, j)` (0-based) of matrix `k` of [`MATRICES`]:
+/// `M_12`, `K0_21`, ... with 1-based row and column, `q = [phi, delta]`, as
+/// Meijaard et al. 2007 number them. The plant FMU's parameters and the SSP
+/// parameter files use these names.
+pub fn parameter_name(k: usize, i: usize, j: usize) -> String {
+    format!("{}_{}{}", MATRICES[k].0, i + 1, j + 1)
 }
 
 /// The first-order form: rows 3–4 of `A(v)` are `[S0 + v² S2, v D1]`, and the inputs
@@ -78,6 +99,22 @@ fn symmetric_positive_definite(m: &Matrix2<f64>) -> bool {
 }
 
 impl Canonical {
+    /// The 17 numbers by parameter name: `M_11`, `M_12`, `M_21`, `M_22`, then
+    /// `C1`, `K0`, `K2` likewise (see [`parameter_name`]), then `g`.
+    pub fn parameters(&self) -> Vec<(String, f64)> {
+        let mut out = Vec::with_capacity(17);
+        for (k, m) in [&self.m, &self.c1, &self.k0, &self.k2]
+            .into_iter()
+            .enumerate()
+        {
+            for (i, j) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                out.push((parameter_name(k, i, j), m[(i, j)]));
+            }
+        }
+        out.push(("g".to_owned(), self.g));
+        out
+    }
+
     /// Refuses matrices no bicycle has: non-finite entries, `M` not symmetric
     /// positive definite, `g` not finite and non-negative.
     pub fn validate(&self) -> Result<(), LpvError> {

@@ -226,3 +226,21 @@ fn the_benchmark_loses_steer_controllability_of_a_stable_mode_near_1_4_m_per_s()
     // A true loss of rank, not a shallow dip: the distance is rounding-level there.
     assert!(losses.iter().all(|l| l.distance < 1e-5), "{losses:?}");
 }
+
+#[test]
+fn parameters_are_named_row_then_column_from_one_as_meijaard_numbers_them() {
+    let b = Bicycle::benchmark().unwrap();
+    let p = b.canonical.parameters();
+    let names: Vec<&str> = p.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "M_11", "M_12", "M_21", "M_22", "C1_11", "C1_12", "C1_21", "C1_22", "K0_11", "K0_12",
+            "K0_21", "K0_22", "K2_11", "K2_12", "K2_21", "K2_22", "g"
+        ]
+    );
+    // M_δδ (steer) and C1_φδ (roll row, steer column) are where their names say.
+    assert_eq!(p[3].1, b.canonical.m[(1, 1)]);
+    assert_eq!(p[5].1, b.canonical.c1[(0, 1)]);
+    assert_eq!(p[16].1, 9.81);
+}

@@ -5,6 +5,7 @@ use super::{Schedule, Settings, SolverReport, Verification, FORMAT_NAME};
 use crate::LpvError;
 use nalgebra::{Matrix4, RowVector4};
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 /// What the file says about its own columns, for a reader without this crate.
 const STATE: [&str; 4] = ["phi", "delta", "phi_dot", "delta_dot"];
@@ -124,6 +125,25 @@ impl Schedule {
         schedule.check_shape()?;
         Ok(schedule)
     }
+}
+
+/// The schedule an FMU build embeds, for the build scripts of both FMU crates (so
+/// that the controller's gains and the plant's bicycle come from one file): the
+/// file `RIDERLESS_SCHEDULE` names (packaging sets it), or else the committed
+/// default `synth/schedule/default.json` found from `manifest_dir`, the crate's
+/// `CARGO_MANIFEST_DIR` two levels below the workspace. Tells cargo to rebuild when
+/// either changes. Returns the path, the file's text and the schedule.
+pub fn for_build(manifest_dir: &Path) -> Result<(PathBuf, String, Schedule), String> {
+    let path = match std::env::var_os("RIDERLESS_SCHEDULE") {
+        Some(p) if !p.is_empty() => PathBuf::from(p),
+        _ => manifest_dir.join("../../synth/schedule/default.json"),
+    };
+    println!("cargo:rerun-if-env-changed=RIDERLESS_SCHEDULE");
+    println!("cargo:rerun-if-changed={}", path.display());
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("cannot read the schedule {}: {e}", path.display()))?;
+    let schedule = Schedule::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((path, text, schedule))
 }
 
 #[cfg(test)]

@@ -4,6 +4,8 @@
 
 #[cfg(feature = "serde")]
 mod file;
+#[cfg(feature = "serde")]
+pub use file::for_build;
 mod settings;
 mod solver;
 mod verification;
