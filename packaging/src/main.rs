@@ -132,6 +132,43 @@ fn closed_loop(dist: &Path, plant: &Built, controller: &Built) -> Result<PathBuf
     Ok(path)
 }
 
+/// `dist/bicycles/NAME.ssv`, BicycleLPV's canonical parameters for each shipped
+/// bicycle (and the packaged one, if it is the user's), and `dist/bicycle.json`,
+/// the packaged bicycle's analysis for its eigenvalue figure.
+fn bicycle_files(dist: &Path, packaged: &lpv::Bicycle) -> Result<String, String> {
+    let folder = dist.join("bicycles");
+    std::fs::create_dir_all(&folder)
+        .map_err(|e| format!("cannot create {}: {e}", folder.display()))?;
+    let mut bicycles = Vec::new();
+    for (name, _) in lpv::bicycle::SHIPPED {
+        match lpv::Bicycle::shipped(name) {
+            Some(Ok(b)) => bicycles.push(b),
+            Some(Err(e)) => return Err(format!("the shipped bicycle {name}: {e}")),
+            None => return Err(format!("the shipped bicycle {name} is not found by name")),
+        }
+    }
+    if !bicycles.iter().any(|b| b.name == packaged.name) {
+        bicycles.push(packaged.clone());
+    }
+    for b in &bicycles {
+        let parameters = b.canonical.parameters();
+        let values: Vec<(&str, f64)> = parameters.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+        let path = folder.join(format!("{}.ssv", b.name));
+        std::fs::write(&path, ssp::parameter_values(&b.name, &values)?)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    let analysis = synth::bicycle_cli::Analysis::of(packaged.clone(), 10.0, 0.05);
+    synth::bicycle_cli::write_json(&analysis, &dist.join("bicycle.json"))
+        .map_err(|e| e.to_string())?;
+    let names: Vec<&str> = bicycles.iter().map(|b| b.name.as_str()).collect();
+    Ok(format!(
+        "{:<24} BicycleLPV's parameters for {}; bicycle.json: the {} bicycle's analysis",
+        "bicycles/*.ssv",
+        names.join(", "),
+        packaged.name
+    ))
+}
+
 fn usage() -> String {
     format!(
         "usage: cargo run --release -p packaging [-- [--dist DIR] [synthesis options]]\n\n\
@@ -178,6 +215,7 @@ fn run(args: &[String]) -> Result<(), String> {
         built.push(package(&workspace, &dist, crate_name, env)?);
     }
     let ssp = closed_loop(&dist, &built[0], &built[1])?;
+    let bicycles = bicycle_files(&dist, &schedule.bicycle)?;
 
     println!("\nriderless: wrote into {}", dist.display());
     println!("  schedule.json            {}", schedule.summary);
@@ -194,6 +232,7 @@ fn run(args: &[String]) -> Result<(), String> {
         "  {:<24} plant and controller wired by name, test B's initial state",
         file_name(&ssp)
     );
+    println!("  {bicycles}");
     Ok(())
 }
 

@@ -9,6 +9,8 @@ pub struct Prepared {
     pub path: PathBuf,
     /// One line for the summary.
     pub summary: String,
+    /// The bicycle it is for, which the plant is built for too.
+    pub bicycle: lpv::Bicycle,
 }
 
 /// With synthesis flags: runs the synthesis (verified) into `dist/schedule.json`.
@@ -27,12 +29,27 @@ pub fn prepare(workspace: &Path, dist: &Path, synth_args: &[String]) -> Result<P
         std::fs::write(&path, &text)
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         let summary = format!("default schedule ({}), verified", default.display());
-        return Ok(Prepared { path, summary });
+        let bicycle = schedule.settings.bicycle;
+        return Ok(Prepared {
+            path,
+            summary,
+            bicycle,
+        });
     }
     let mut args = synth_args.to_vec();
     args.extend(["--out".to_owned(), path.display().to_string()]);
     let command = synth::cli::parse(&args).map_err(|e| e.to_string())?;
     synth::cli::run(&command).map_err(|e| e.to_string())?;
     let summary = format!("synthesized for {} and verified", synth_args.join(" "));
-    Ok(Prepared { path, summary })
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let bicycle = synth::Schedule::from_json(&text)
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .settings
+        .bicycle;
+    Ok(Prepared {
+        path,
+        summary,
+        bicycle,
+    })
 }

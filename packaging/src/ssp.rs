@@ -94,6 +94,40 @@ fn end(w: &mut Xml, tag: &str) -> Result<(), String> {
         .map_err(|e| e.to_string())
 }
 
+const SSV_NAMESPACE: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+
+/// An `ssv:ParameterSet` of Real values; `namespace` holds the `xmlns:ssv`
+/// declaration when the set is a file of its own.
+fn parameter_set(
+    w: &mut Xml,
+    name: &str,
+    namespace: &[(&str, &str)],
+    values: &[(&str, f64)],
+) -> Result<(), String> {
+    let mut attrs = namespace.to_vec();
+    attrs.extend([("version", "1.0"), ("name", name)]);
+    start(w, "ssv:ParameterSet", &attrs)?;
+    start(w, "ssv:Parameters", &[])?;
+    for (variable, value) in values {
+        start(w, "ssv:Parameter", &[("name", variable)])?;
+        // `{}` prints the shortest decimal that reads back to the same double.
+        empty(w, "ssv:Real", &[("value", &format!("{value}"))])?;
+        end(w, "ssv:Parameter")?;
+    }
+    end(w, "ssv:Parameters")?;
+    end(w, "ssv:ParameterSet")
+}
+
+/// A parameter file (`.ssv`, SSP 1.0): `values` by variable name, for an SSD's
+/// parameter binding or an importer that reads parameter sets.
+pub fn parameter_values(name: &str, values: &[(&str, f64)]) -> Result<String, String> {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .map_err(|e| e.to_string())?;
+    parameter_set(&mut w, name, &[("xmlns:ssv", SSV_NAMESPACE)], values)?;
+    String::from_utf8(w.into_inner()).map_err(|e| e.to_string())
+}
+
 /// The `SystemStructure.ssd` text.
 pub fn system_structure(
     name: &str,
@@ -116,10 +150,7 @@ pub fn system_structure(
                 "xmlns:ssd",
                 "http://ssp-standard.org/SSP1/SystemStructureDescription",
             ),
-            (
-                "xmlns:ssv",
-                "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
-            ),
+            ("xmlns:ssv", SSV_NAMESPACE),
             ("version", "1.0"),
             ("name", name),
         ],
@@ -152,19 +183,8 @@ pub fn system_structure(
             start(&mut w, "ssd:ParameterBindings", &[])?;
             start(&mut w, "ssd:ParameterBinding", &[])?;
             start(&mut w, "ssd:ParameterValues", &[])?;
-            start(
-                &mut w,
-                "ssv:ParameterSet",
-                &[("version", "1.0"), ("name", "initial")],
-            )?;
-            start(&mut w, "ssv:Parameters", &[])?;
-            for p in own {
-                start(&mut w, "ssv:Parameter", &[("name", p.variable)])?;
-                empty(&mut w, "ssv:Real", &[("value", &format!("{}", p.value))])?;
-                end(&mut w, "ssv:Parameter")?;
-            }
-            end(&mut w, "ssv:Parameters")?;
-            end(&mut w, "ssv:ParameterSet")?;
+            let values: Vec<(&str, f64)> = own.iter().map(|p| (p.variable, p.value)).collect();
+            parameter_set(&mut w, "initial", &[], &values)?;
             end(&mut w, "ssd:ParameterValues")?;
             end(&mut w, "ssd:ParameterBinding")?;
             end(&mut w, "ssd:ParameterBindings")?;

@@ -43,6 +43,24 @@ pub struct Analysis {
     pub help: bool,
 }
 
+impl Analysis {
+    /// The analysis of `bicycle` on `[0, v_max]` sampled every `step`, with the
+    /// command line's default controllability threshold and no output file.
+    pub fn of(bicycle: Bicycle, v_max: f64, step: f64) -> Analysis {
+        Analysis {
+            bicycle,
+            v_max,
+            step,
+            json: None,
+            controllability_tol: DEFAULT_TOL,
+            help: false,
+        }
+    }
+}
+
+/// The PBH distance below which `synth bicycle` calls a mode uncontrollable.
+const DEFAULT_TOL: f64 = 1e-3;
+
 /// The usage text of `synth bicycle`.
 pub fn usage() -> String {
     "synth bicycle: eigenvalues against speed, weave and capsize speeds, and the speeds\n\
@@ -74,7 +92,7 @@ fn number(flag: &str, value: Option<&String>) -> Result<f64, SynthError> {
 /// Reads the arguments after `bicycle`.
 pub fn parse(args: &[String]) -> Result<Analysis, SynthError> {
     let mut spec = None;
-    let (mut v_max, mut step, mut tol) = (10.0, 0.1, 1e-3);
+    let (mut v_max, mut step, mut tol) = (10.0, 0.1, DEFAULT_TOL);
     let (mut json, mut help) = (None, false);
     let mut it = args.iter();
     while let Some(arg) = it.next() {
@@ -257,14 +275,23 @@ pub fn run(a: &Analysis) -> Result<(), SynthError> {
     }
     let results = analyse(a);
     print!("{}", report(a, &results));
-    if let Some(path) = &a.json {
-        let mut text = serde_json::to_string_pretty(&json(a, &results))
-            .map_err(|e| SynthError::Usage(e.to_string()))?;
-        text.push('\n');
-        std::fs::write(path, text).map_err(|e| SynthError::Io {
-            path: path.clone(),
-            why: format!("cannot write: {e}"),
-        })?;
+    match &a.json {
+        Some(path) => write(a, &results, path),
+        None => Ok(()),
     }
-    Ok(())
+}
+
+/// Writes the analysis as JSON (what `synth bicycle --json FILE` writes), without the report.
+pub fn write_json(a: &Analysis, path: &Path) -> Result<(), SynthError> {
+    write(a, &analyse(a), path)
+}
+
+fn write(a: &Analysis, results: &Results, path: &Path) -> Result<(), SynthError> {
+    let mut text = serde_json::to_string_pretty(&json(a, results))
+        .map_err(|e| SynthError::Usage(e.to_string()))?;
+    text.push('\n');
+    std::fs::write(path, text).map_err(|e| SynthError::Io {
+        path: path.to_path_buf(),
+        why: format!("cannot write: {e}"),
+    })
 }

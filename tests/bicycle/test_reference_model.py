@@ -19,8 +19,9 @@ from support.reference import (
 
 
 def test_roll_torque_input_matches_design_note():
-    # DESIGN.md: E = [0, 0, 0.1458, -0.339]; the brief gives (M^-1)_11 ~ 0.14583, i.e. 5 digits.
-    assert abs(inverse_mass_11() - 0.14583) < 5e-6
+    # DESIGN.md: E = [0, 0, 0.1458, -0.339]. Exact arithmetic on the printed numbers gives
+    # 0.14582767...; the README prints 7 digits, 0.1458277, so half a unit of the 7th: 5e-8.
+    assert abs(inverse_mass_11() - 0.1458277) < 5e-8
     assert np.array_equal(e_matrix()[[0, 1, 3]], [0.0, 0.0, -0.339])
     assert np.array_equal(b_matrix(), [0.0, 0.0, -0.339, 7.457])
 

@@ -42,10 +42,10 @@ def test_master_cli_writes_the_run_as_csv_and_plots(closed_loop, schedule_json, 
         assert (tmp_path / f"B_{kind}.png").read_bytes().startswith(PNG_SIGNATURE)
 
 
-def test_figures_cli_writes_figs_2_to_12(closed_loop, schedule_json, tmp_path):
+def test_figures_cli_writes_figs_2_to_12_and_the_bicycles_eigenvalues(closed_loop, schedule_json, tmp_path):
     assert figures.main(["--dist", str(schedule_json.parent), "--out", str(tmp_path)]) == 0
     written = sorted(p.name for p in tmp_path.iterdir())
-    assert written == sorted([*PAPER_FIGURES, "worst_rate.png"])
+    assert written == sorted([*PAPER_FIGURES, "worst_rate.png", "bicycle_eigenvalues.png"])
     for name in written:
         data = (tmp_path / name).read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000, name

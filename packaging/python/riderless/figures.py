@@ -2,7 +2,10 @@
 
     .venv/bin/python packaging/python/figures.py --dist dist --out dist/figures
 
-- Fig. 2: open-loop poles of A(v), v in [0, 10] m/s (from riderless.plant);
+- Fig. 2: open-loop poles of A(v), v in [0, 10] m/s (the paper's bicycle from riderless.plant,
+  written from the paper; another packaged bicycle from DIST/bicycle.json);
+- bicycle_eigenvalues.png: the packaged bicycle's eigenvalues against speed, weave and
+  capsize speeds, controllability losses (DIST/bicycle.json, synth's bicycle analysis);
 - Fig. 3: closed-loop eigenvalues of A(v) + B K(v) over the schedule's range, with
   K(v) read from LPVController.fmu (sweep v, read k_* at a sample instant), the
   damping sector (zeta) and the disc of radius r from dist/schedule.json "settings";
@@ -20,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from riderless import plots, scenarios
+from riderless import plant, plots, scenarios
 from riderless.master import REPO_ROOT, ClosedLoop, reported_gains
 
 # Which paper figure each plot of each test is.
@@ -33,7 +36,15 @@ OPEN_LOOP_SPEEDS = np.linspace(0.0, 10.0, 401)
 SWEEP_POINTS = 401
 
 
-def eigenvalue_figures(loop: ClosedLoop, schedule_json: Path, out: Path) -> list[Path]:
+def packaged_bicycle(dist: Path):
+    """The plant's bicycle: the paper's (riderless.plant) unless DIST/bicycle.json names another."""
+    analysis = dist / "bicycle.json"
+    if analysis.exists() and json.loads(analysis.read_text())["bicycle"] != "paper":
+        return plant.FirstOrder.from_analysis(analysis)
+    return plant
+
+
+def eigenvalue_figures(loop: ClosedLoop, schedule_json: Path, out: Path, bicycle=plant) -> list[Path]:
     settings = json.loads(schedule_json.read_text())["settings"]
     v_low, v_high, _ = scenarios.schedule_bounds(schedule_json)
     speeds = np.linspace(v_low, v_high, SWEEP_POINTS)
@@ -41,9 +52,9 @@ def eigenvalue_figures(loop: ClosedLoop, schedule_json: Path, out: Path) -> list
     if not inside.all():
         raise RuntimeError(f"LPVController says speeds {speeds[~inside]} are outside its schedule [{v_low}, {v_high}]")
     return [
-        plots.open_loop_poles(out / "fig02_open_loop_poles.png", OPEN_LOOP_SPEEDS),
+        plots.open_loop_poles(out / "fig02_open_loop_poles.png", OPEN_LOOP_SPEEDS, bicycle),
         plots.closed_loop_eigenvalues(
-            out / "fig03_closed_loop_eigenvalues.png", speeds, gains, settings["zeta"], settings["r"]
+            out / "fig03_closed_loop_eigenvalues.png", speeds, gains, settings["zeta"], settings["r"], bicycle
         ),
     ]
 
@@ -57,7 +68,10 @@ def main(argv=None) -> int:
     schedule_json = args.dist / "schedule.json"
 
     loop = ClosedLoop.from_dist(args.dist)
-    written = eigenvalue_figures(loop, schedule_json, out)
+    written = eigenvalue_figures(loop, schedule_json, out, packaged_bicycle(args.dist))
+    if (args.dist / "bicycle.json").exists():
+        analysis = json.loads((args.dist / "bicycle.json").read_text())
+        written.append(plots.bicycle_eigenvalues(out / "bicycle_eigenvalues.png", analysis))
     for name, numbers in PAPER_NUMBERS.items():
         written += plots.scenario_figures(loop.run(scenarios.by_name(name)), out, numbers)
     worst = loop.run(scenarios.by_name("worst-rate", schedule_json))

@@ -12,6 +12,10 @@ are built on it, so a wrong number in the Rust plant shows up as a difference.
 
 from __future__ import annotations
 
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
 import numpy as np
 
 STATE_NAMES = ("phi", "delta", "phi_dot", "delta_dot")
@@ -54,3 +58,40 @@ def b_matrix() -> np.ndarray:
 def e_matrix() -> np.ndarray:
     """Roll-torque disturbance input E = [0, 0, (M^-1)_11, (M^-1)_21] (T_phi in N.m)."""
     return np.array([0.0, 0.0, inverse_mass_11(), _STEER_INPUT[0]])
+
+
+@dataclass(frozen=True)
+class FirstOrder:
+    """Any bicycle's first-order form as the build packaged it (dist/bicycle.json, written by
+    synth's bicycle analysis): rows 3-4 of A(v) = [S0 + v^2 S2, v D1], B and E.
+
+    The paper's bicycle keeps the module-level functions above, written from the paper alone.
+    """
+
+    name: str
+    stiffness_0: np.ndarray
+    stiffness_2: np.ndarray
+    damping_1: np.ndarray
+    steer_input: np.ndarray
+    roll_input: np.ndarray
+
+    @classmethod
+    def from_analysis(cls, path: Path) -> "FirstOrder":
+        data = json.loads(Path(path).read_text())
+        f = data["first_order"]
+        return cls(data["bicycle"], *(np.array(f[k], dtype=float) for k in (
+            "stiffness_0", "stiffness_2", "damping_1", "steer_input", "roll_input")))
+
+    def a_matrix(self, v: float) -> np.ndarray:
+        a = np.zeros((4, 4))
+        a[0, 2] = 1.0
+        a[1, 3] = 1.0
+        a[2:, :2] = self.stiffness_0 + v * v * self.stiffness_2
+        a[2:, 2:] = v * self.damping_1
+        return a
+
+    def b_matrix(self) -> np.ndarray:
+        return np.array([0.0, 0.0, *self.steer_input])
+
+    def e_matrix(self) -> np.ndarray:
+        return np.array([0.0, 0.0, *self.roll_input])

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from riderless.metrics import t_max  # noqa: E402
-from riderless.plant import a_matrix, b_matrix  # noqa: E402
+from riderless import plant as paper_plant  # noqa: E402
 
 DPI = 120
 SIZE = (7.0, 3.6)
@@ -141,9 +141,13 @@ def scenario_figures(result, out: Path, numbers: dict[str, int] | None = None) -
 # --------------------------------------------------------------------------- eigenvalues
 
 
-def open_loop_poles(path: Path, speeds: np.ndarray) -> Path:
-    """Fig. 2: the poles of A(v) for the given speeds; v = 0 marked with circles."""
-    poles = np.array([np.linalg.eigvals(a_matrix(v)) for v in speeds])
+def open_loop_poles(path: Path, speeds: np.ndarray, bicycle=paper_plant) -> Path:
+    """Fig. 2: the poles of A(v) for the given speeds; v = 0 marked with circles.
+
+    `bicycle` has `a_matrix(v)`: the paper's plant (the module riderless.plant) or a
+    packaged bicycle's `riderless.plant.FirstOrder`.
+    """
+    poles = np.array([np.linalg.eigvals(bicycle.a_matrix(v)) for v in speeds])
     fig, ax = plt.subplots(figsize=(7.0, 5.0))
     colours = np.repeat(speeds, poles.shape[1])
     points = ax.scatter(poles.real.ravel(), poles.imag.ravel(), c=colours, s=6, cmap="viridis")
@@ -154,7 +158,10 @@ def open_loop_poles(path: Path, speeds: np.ndarray) -> Path:
     fig.colorbar(points, ax=ax, label="v (m/s)")
     ax.set_xlabel("real part (1/s)")
     ax.set_ylabel("imaginary part (rad/s)")
-    ax.set_title(f"Fig. 2. Open-loop poles of A(v), v in [{speeds[0]:g}, {speeds[-1]:g}] m/s", fontsize=10)
+    name = getattr(bicycle, "name", "paper")
+    ax.set_title(
+        f"Fig. 2. Open-loop poles of A(v), the {name} bicycle, v in [{speeds[0]:g}, {speeds[-1]:g}] m/s", fontsize=10
+    )
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(True, alpha=0.3)
     return _save(fig, path)
@@ -181,13 +188,15 @@ def _eigenvalue_panel(ax, eigs, speeds, zeta: float, r: float, limits) -> object
     return points
 
 
-def closed_loop_eigenvalues(path: Path, speeds: np.ndarray, gains_k: np.ndarray, zeta: float, r: float) -> Path:
+def closed_loop_eigenvalues(
+    path: Path, speeds: np.ndarray, gains_k: np.ndarray, zeta: float, r: float, bicycle=paper_plant
+) -> Path:
     """Fig. 3: eig(A(v) + B K(v)) with K(v) as given, the damping sector and the disc |lambda| < r.
 
     Left: the whole region; right: a zoom on the slowest eigenvalues near the origin.
     """
-    b = b_matrix().reshape(4, 1)
-    closed = [a_matrix(v) + b @ k.reshape(1, 4) for v, k in zip(speeds, gains_k, strict=True)]
+    b = bicycle.b_matrix().reshape(4, 1)
+    closed = [bicycle.a_matrix(v) + b @ k.reshape(1, 4) for v, k in zip(speeds, gains_k, strict=True)]
     eigs = np.array([np.linalg.eigvals(a) for a in closed])
     fig, (whole, zoom) = plt.subplots(1, 2, figsize=(11.0, 5.2), gridspec_kw={"width_ratios": [1.25, 1.0]})
     points = _eigenvalue_panel(whole, eigs, speeds, zeta, r, ((-1.1 * r, 0.15 * r), (-1.1 * r, 1.1 * r)))
@@ -205,6 +214,43 @@ def closed_loop_eigenvalues(path: Path, speeds: np.ndarray, gains_k: np.ndarray,
         "K(v) as reported by LPVController.fmu",
         fontsize=10,
     )
+    return _save(fig, path)
+
+
+def bicycle_eigenvalues(path: Path, analysis: dict) -> Path:
+    """The uncontrolled bicycle's eigenvalues against speed (as Meijaard et al. 2007 draw
+    them): real parts solid, imaginary parts dotted, the weave and capsize speeds and the
+    speeds where a mode loses steer controllability marked. `analysis` is synth bicycle's JSON.
+    """
+    speeds = np.array(analysis["speeds"])
+    eigs = np.array(analysis["eigenvalues"])  # (speeds, 4, [re, im])
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    order = np.argsort(eigs[:, :, 0], axis=1)
+    real = np.take_along_axis(eigs[:, :, 0], order, axis=1)
+    ax.plot(speeds, real, ".", color="tab:blue", markersize=2.5)
+    imag = eigs[:, :, 1]
+    oscillatory = imag > 0.0
+    ax.plot(np.repeat(speeds, 4)[oscillatory.ravel()], imag.ravel()[oscillatory.ravel()], ".",
+            color="tab:orange", markersize=2.0)
+    ax.plot([], [], ".", color="tab:blue", label="real parts (1/s)")
+    ax.plot([], [], ".", color="tab:orange", label="imaginary parts, > 0 (rad/s)")
+    for key, label, colour in (("weave_speed", "weave", "tab:green"), ("capsize_speed", "capsize", "tab:red")):
+        if analysis.get(key) is not None:
+            v = analysis[key]
+            ax.axvline(v, color=colour, linewidth=1.0, linestyle="--", label=f"{label} speed {v:.4f} m/s")
+    for loss in analysis.get("controllability_losses", []):
+        kind = "stable" if loss["stable"] else "unstable"
+        ax.plot(loss["v"], loss["lambda"][0], "x", color="black", markersize=8,
+                label=f"{kind} mode not steer-controllable, v = {loss['v']:.3f} m/s")
+    ax.axhline(0.0, color="grey", linewidth=0.8)
+    spread = np.percentile(np.abs(eigs[:, :, :]).ravel(), 95)
+    ax.set_ylim(-1.5 * spread, 1.5 * spread)
+    ax.set_xlim(speeds[0], speeds[-1])
+    ax.set_xlabel("forward speed v (m/s)")
+    ax.set_ylabel("eigenvalues of A(v)")
+    ax.set_title(f"The {analysis['bicycle']} bicycle uncontrolled: eigenvalues against speed", fontsize=10)
+    ax.legend(loc="lower left", fontsize=7)
+    ax.grid(True, alpha=0.3)
     return _save(fig, path)
 
 
