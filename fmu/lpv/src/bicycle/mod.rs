@@ -10,6 +10,7 @@
 pub mod analysis;
 #[cfg(feature = "serde")]
 mod file;
+pub mod paper;
 #[cfg(feature = "serde")]
 pub(crate) mod record;
 mod whipple;
@@ -334,7 +335,6 @@ impl Bicycle {
     /// The seed paper's bicycle: eq. (4) as printed, `E` from the symmetry of `K0`,
     /// canonical `K0` for `g = 9.81 N/kg` (the paper's `A(v)` holds `g K0`).
     pub fn paper() -> Bicycle {
-        use crate::plant::paper;
         Bicycle {
             name: "paper".to_owned(),
             canonical: paper::FIRST_ORDER.convert(paper::G),
@@ -344,7 +344,7 @@ impl Bicycle {
 
     /// Whether this is the seed paper's bicycle, exactly.
     pub fn is_paper(&self) -> bool {
-        self.name == "paper" && self.first_order == crate::plant::paper::FIRST_ORDER
+        self.name == "paper" && self.first_order == paper::FIRST_ORDER
     }
 
     /// The benchmark bicycle of Meijaard et al. 2007 (Table 1).
