@@ -221,7 +221,11 @@ class ClosedLoop:
     def from_dist(cls, dist: Path) -> "ClosedLoop":
         return cls(FmuFile.open(Path(dist) / PLANT_FMU), FmuFile.open(Path(dist) / CONTROLLER_FMU))
 
-    def run(self, scenario: Scenario, master: str = "gauss-seidel", initial_exchange: str = "initialized") -> Result:
+    def run(
+        self, scenario: Scenario, master: str = "gauss-seidel", initial_exchange: str = "initialized", sensor=None
+    ) -> Result:
+        """One run on fresh instances. `sensor(k, t, x)`, if given, is what the controller sees of
+        the plant's state x at t_k (riderless.analysis.sensors); the Result keeps the true state."""
         if master not in ("gauss-seidel", "jacobi"):
             raise ValueError(f"master must be 'gauss-seidel' or 'jacobi', got {master!r}")
         if initial_exchange not in ("initialized", "zeros"):
@@ -233,7 +237,7 @@ class ClosedLoop:
             v0 = scenario.v(0.0)
             plant.initialize(0.0, **x0, v=v0, T_phi=scenario.T_phi(0.0))
             controller.initialize(0.0, **x0, v=v0, **scenario.controller)
-            loop = _Loop(plant, controller, scenario)
+            loop = _Loop(plant, controller, scenario, sensor)
             if master == "gauss-seidel":
                 loop.gauss_seidel()
             else:
@@ -247,8 +251,9 @@ class ClosedLoop:
 class _Loop:
     """The per-step exchange of one run, and what it records."""
 
-    def __init__(self, plant: Unit, controller: Unit, scenario: Scenario):
+    def __init__(self, plant: Unit, controller: Unit, scenario: Scenario, sensor=None):
         self.plant, self.controller, self.scenario = plant, controller, scenario
+        self.sensor = sensor
         self.plant_outputs = plant.refs(STATE_NAMES)
         self.plant_inputs = plant.refs(("T_delta", "v", "T_phi"))
         self.controller_inputs = controller.refs((*STATE_NAMES, "v"))
@@ -267,6 +272,8 @@ class _Loop:
 
     def _controller_sees(self, k: int, x, v: float) -> float:
         """Sets the controller's inputs at t_k, records its gains, returns its T_delta."""
+        if self.sensor is not None:
+            x = self.sensor(k, self.time[k], x)
         self.controller.set_real(self.controller_inputs, [*x, v])
         T_delta, *gains = self.controller.get_real(self.controller_outputs)
         self.gains[k] = gains

@@ -1,0 +1,182 @@
+"""`analyze`: margins, Monte-Carlo model error, sensors, speed profiles and recovery of a built design.
+
+From the repository root, on the default build:
+
+    .venv/bin/python packaging/python/analyze.py --dist dist --out dist/analysis          # all of it
+    .venv/bin/python packaging/python/analyze.py margins monte-carlo --draws 200 --workers 2
+    .venv/bin/python packaging/python/analyze.py all --scheduler tcp://HOST:PORT         # an existing cluster
+
+It reads dist/schedule.json (the bicycle it records, the speed range, rho) and the built
+FMUs (LPVController's gains, sample period and T_max; closed-loop runs through both), runs
+the campaigns on Dask, writes OUT/analysis.json and OUT/*.png, and prints a summary table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from riderless.analysis import margins, profiles, recovery, report, sensors, uncertainty
+from riderless.analysis.campaign import Campaign
+from riderless.analysis.design import Design
+from riderless.analysis.runs import execute
+from riderless.master import REPO_ROOT
+
+ANALYSES = ("margins", "monte-carlo", "sensors", "profiles", "recovery")
+
+
+def _design_section(design: Design) -> dict:
+    return {
+        "dist": str(design.dist),
+        "bicycle": design.coefficients.name,
+        "schedule_sha256": design.schedule_sha256,
+        "v_range": list(design.v_range),
+        "rho": design.rho,
+        "h": design.h,
+        "T_max": design.T_max,
+        "fine_grid_speeds": len(design.speeds),
+        "fmu_gains_vs_schedule_file": design.gains_vs_file,
+        "coefficients_perturbed": int(design.coefficients.nonzero.size),
+    }
+
+
+def run_margins(design: Design, campaign: Campaign) -> dict:
+    results = campaign.map("margins", margins.margins_chunk, margins.chunks(design))
+    return margins.section(design, [m for chunk in results for m in chunk])
+
+
+def run_monte_carlo(design: Design, campaign: Campaign, bounds, draws: int, seed: int, stride: int) -> dict:
+    speeds, gains = design.speeds[::stride], design.gains[::stride]
+    if speeds[-1] != design.speeds[-1]:
+        speeds, gains = np.append(speeds, design.speeds[-1]), np.vstack([gains, design.gains[-1]])
+    out = []
+    for bound in bounds:
+        tasks = uncertainty.tasks(design, bound, draws, seed, speeds, gains)
+        merged = uncertainty.merge(campaign.map(f"monte-carlo ±{100 * bound:g} %", uncertainty.run_draws, tasks))
+        bad = np.flatnonzero(merged.unstable)
+        out.append(
+            {
+                "bound": bound,
+                "draws": draws,
+                "unstable": int(bad.size),
+                "fraction": float(bad.size / draws) if draws else 0.0,
+                "worst_radius": merged.worst_radius.tolist(),
+                "worst_speed": merged.worst_speed.tolist(),
+                "unstable_draws": [
+                    {"draw": int(i), "radius": float(merged.worst_radius[i]), "v": float(merged.worst_speed[i]), "factors": merged.factors[i].tolist()}
+                    for i in bad[:50]
+                ],
+            }
+        )
+    return {
+        "definition": "each nonzero coefficient of A(v) rows 3-4 and B times its own factor uniform in [1-r, 1+r]; "
+        "unstable: spectral radius of Ad + Bd K >= 1 at some speed of the grid",
+        "seed": seed,
+        "speeds": len(speeds),
+        "draws_per_task": uncertainty.DRAWS_PER_TASK,
+        "bounds": out,
+    }
+
+
+def _fmu_runs(results) -> int:
+    return len(results) if isinstance(results, list) else 1
+
+
+def run_sensors(design: Design, campaign: Campaign, seed: int) -> dict:
+    bias = sensors.bias_runs(design)
+    noise = sensors.noise_runs(design, seed)
+    results = campaign.map("sensors", execute, bias + noise, runs_per_task=lambda r: 1)
+    return {
+        "nominal": sensors.NOMINAL.to_json(),
+        "bias": [sensors.summarize_bias(design, r, x) for r, x in zip(bias, results[: len(bias)], strict=True)],
+        "noise": [sensors.summarize_noise(design, r, x) for r, x in zip(noise, results[len(bias) :], strict=True)],
+    }
+
+
+def run_profiles(design: Design, campaign: Campaign) -> dict:
+    triangle, switching = profiles.triangle_scan(design), profiles.switching_scan(design)
+    runs = profiles.confirmation_runs(design, triangle, switching)
+    results = campaign.map("profiles", execute, runs, runs_per_task=lambda r: 1)
+    return {
+        "rho": design.rho,
+        "triangle": triangle.to_json(),
+        "switching": switching.to_json(),
+        "fmu_runs": [profiles.summarize_run(r, x) for r, x in zip(runs, results, strict=True)],
+    }
+
+
+def run_recovery(design: Design, campaign: Campaign, speeds) -> dict:
+    results = campaign.map("recovery", recovery.largest_recovered, recovery.tasks(design, speeds), runs_per_task=lambda r: r.runs)
+    return {
+        "slap_width_s": recovery.SLAP_WIDTH,
+        "duration_s": recovery.DURATION,
+        "recovered_deg": 0.01,
+        "T_max": design.T_max,
+        "results": [vars(r) for r in results],
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("analyses", nargs="*", metavar="ANALYSIS", help=f"all (the default) or any of: {', '.join(ANALYSES)}")
+    parser.add_argument("--dist", type=Path, default=REPO_ROOT / "dist", help="the built FMUs and schedule.json")
+    parser.add_argument("--out", type=Path, help="where analysis.json and the figures go (default DIST/analysis)")
+    parser.add_argument("--bicycle", type=Path, help="a JSON bicycle ({name, first_order} or a schedule); default: the schedule's")
+    parser.add_argument("--workers", type=int, default=2, help="local Dask worker processes (default 2)")
+    parser.add_argument("--scheduler", help="tcp://HOST:PORT of a running Dask scheduler instead of a local cluster")
+    parser.add_argument("--draws", type=int, default=1000, help="Monte-Carlo draws per bound (default 1000)")
+    parser.add_argument("--bounds", type=float, nargs="+", default=[0.2, 0.3], help="relative model-error bounds r (default 0.2 0.3)")
+    parser.add_argument("--seed", type=int, default=2026, help="root seed of every random draw")
+    parser.add_argument("--refine", type=int, default=20, help="fine grid: the schedule's grid refined this many times")
+    parser.add_argument("--mc-stride", type=int, default=4, help="Monte-Carlo speeds: every n-th speed of the fine grid")
+    parser.add_argument("--recovery-speeds", type=float, nargs="+", default=list(recovery.SPEEDS))
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    args = parser.parse_args(argv)
+
+    unknown = [a for a in args.analyses if a not in ("all", *ANALYSES)]
+    if unknown:
+        parser.error(f"unknown analysis {', '.join(unknown)}: choose all or any of {', '.join(ANALYSES)}")
+    chosen = ANALYSES if not args.analyses or "all" in args.analyses else tuple(a for a in ANALYSES if a in args.analyses)
+    for name, value, low in (("--draws", args.draws, 0), ("--refine", args.refine, 1), ("--mc-stride", args.mc_stride, 1)):
+        if value < low:
+            parser.error(f"{name} {value}: must be at least {low}")
+    if any(not 0.0 <= b < 1.0 for b in args.bounds):
+        parser.error(f"--bounds {args.bounds}: each must lie in [0, 1)")
+    out = args.out or args.dist / "analysis"
+    try:
+        design = Design.from_dist(args.dist, args.bicycle, args.refine)
+    except (FileNotFoundError, ValueError, KeyError) as problem:
+        print(f"analyze: error: {problem}", file=sys.stderr)
+        return 2
+
+    start = time.perf_counter()
+    result = {"design": _design_section(design)}
+    with Campaign(workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress) as campaign:
+        if "margins" in chosen:
+            result["margins"] = run_margins(design, campaign)
+        if "monte-carlo" in chosen:
+            result["monte_carlo"] = run_monte_carlo(design, campaign, args.bounds, args.draws, args.seed, args.mc_stride)
+        if "sensors" in chosen:
+            result["sensors"] = run_sensors(design, campaign, args.seed)
+        if "profiles" in chosen:
+            result["profiles"] = run_profiles(design, campaign)
+        if "recovery" in chosen:
+            result["recovery"] = run_recovery(design, campaign, args.recovery_speeds)
+        workers = campaign.worker_count
+    stages = campaign.stages
+    result["campaign"] = {
+        "workers": workers,
+        "scheduler": args.scheduler or "local",
+        "seconds": time.perf_counter() - start,
+        "fmu_runs": sum(s.runs for s in stages),
+        "stages": [vars(s) for s in stages],
+    }
+    result["figures"] = report.figures(result, out)
+    path = report.write_json(result, out / "analysis.json")
+    print(report.summary(result))
+    print(f"wrote {path} and {len(result['figures'])} figures")
+    return 0
