@@ -3,9 +3,9 @@
 `Campaign(workers=2)` starts a LocalCluster of that many worker processes, one thread each
 (the FMUs and numpy's small matrices gain nothing from threads, and processes keep each
 worker's FMU instances and fmpy's one logger to themselves); `Campaign(scheduler=
-"tcp://HOST:PORT")` connects to a running scheduler instead. On a cluster of other machines
-every worker must import `riderless` (PYTHONPATH=packaging/python) and read the same dist/
-path.
+"tcp://HOST:PORT")` connects to a running scheduler instead. The scheduler (it unpickles the
+task graph) and every worker must import `riderless` (PYTHONPATH=packaging/python), and the
+workers must read the same dist/ path.
 
 Tasks are pure functions of their arguments (each carries its own seed), gathered in
 submission order, so a campaign's results do not depend on the number of workers. The FMUs
@@ -72,6 +72,9 @@ class Campaign:
                 threads_per_worker=1,
                 processes=True,
                 dashboard_address=None,
+                # no dashboard; the scheduler's small HTTP server on any free port, not 8787
+                # (another cluster on this machine may hold it)
+                scheduler_kwargs={"dashboard_address": ":0"},
                 silence_logs=logging.ERROR,
                 env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
             )

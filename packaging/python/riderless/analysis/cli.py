@@ -64,6 +64,7 @@ def run_monte_carlo(design: Design, campaign: Campaign, bounds, draws: int, seed
                 "draws": draws,
                 "unstable": int(bad.size),
                 "fraction": float(bad.size / draws) if draws else 0.0,
+                "fraction_95": list(uncertainty.wilson_interval(int(bad.size), draws)),
                 "worst_radius": merged.worst_radius.tolist(),
                 "worst_speed": merged.worst_speed.tolist(),
                 "unstable_draws": [

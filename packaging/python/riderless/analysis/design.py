@@ -76,7 +76,7 @@ class Coefficients:
         return cls.from_record(str(data.get("name", Path(path).stem)), data["first_order"])
 
     def vector(self) -> np.ndarray:
-        """The 16 coefficients of A rows 3-4 and B, in a fixed order (S0, S2, D1 row-major, B)."""
+        """The 14 coefficients of A rows 3-4 and B, in a fixed order (S0, S2, D1 row-major, B)."""
         return np.concatenate([self.stiffness_0.ravel(), self.stiffness_2.ravel(), self.damping_1.ravel(), self.steer_input])
 
     def with_vector(self, values: np.ndarray) -> "Coefficients":
@@ -85,7 +85,7 @@ class Coefficients:
             stiffness_0=values[0:4].reshape(2, 2),
             stiffness_2=values[4:8].reshape(2, 2),
             damping_1=values[8:12].reshape(2, 2),
-            steer_input=values[12:16].copy(),
+            steer_input=values[12:14].copy(),
         )
 
     @property

@@ -204,7 +204,7 @@ def summary(report: dict) -> str:
         rows.append((f"at {a['v']} m/s", f"GM {_fmt(a['gain_margin_lower_db'], '.1f')} / +{_fmt(a['gain_margin_upper_db'], '.1f')} dB, PM {a['phase_margin_deg']:.1f} deg, delay {1e3 * a['delay_margin_s']:.1f} ms, disk {a['disk_margin']:.3f}"))
     if "monte_carlo" in report:
         for e in report["monte_carlo"]["bounds"]:
-            rows.append((f"model error ±{100 * e['bound']:g} %", f"{e['unstable']} of {e['draws']} draws unstable ({100 * e['fraction']:.2f} %), worst radius {max(e['worst_radius']):.5f}"))
+            rows.append((f"model error ±{100 * e['bound']:g} %", f"{e['unstable']} of {e['draws']} draws unstable ({100 * e['fraction']:.2f} %, 95 %: {100 * e['fraction_95'][0]:.2f}–{100 * e['fraction_95'][1]:.2f} %), worst radius {max(e['worst_radius'], default=0.0):.5f}"))
     if "sensors" in report:
         for r in report["sensors"]["bias"]:
             if r["v"] == 1.7 or r["v"] == report["sensors"]["bias"][0]["v"]:

@@ -12,6 +12,7 @@ and in whatever order (riderless.analysis.campaign).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,3 +87,13 @@ def merge(results: list[DrawResults]) -> DrawResults:
         np.concatenate([r.worst_radius for r in results]),
         np.concatenate([r.worst_speed for r in results]),
     )
+
+
+def wilson_interval(unstable: int, draws: int, z: float = 1.96) -> tuple[float, float]:
+    """The 95 % Wilson score interval of the unstable fraction (sound also at 0 of N)."""
+    if draws == 0:
+        return 0.0, 1.0
+    p = unstable / draws
+    centre = (p + z * z / (2 * draws)) / (1 + z * z / draws)
+    half = z / (1 + z * z / draws) * math.sqrt(p * (1 - p) / draws + z * z / (4 * draws * draws))
+    return max(0.0, centre - half), min(1.0, centre + half)
