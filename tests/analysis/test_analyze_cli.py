@@ -99,3 +99,18 @@ def test_recovery_and_bias_figures_are_physical(report):
     assert rec[("slap", 1.0)]["saturated_s"] > 0.0
     for row in data["sensors"]["bias"]:
         assert row["steady_phi_deg"] == pytest.approx(row["predicted_phi_deg"], abs=1e-8)
+
+
+def test_its_tests_b_and_c_are_the_papers_through_the_master(report, closed_loop):
+    from riderless import metrics, scenarios
+
+    data, _, _ = report
+    rows = {r["test"]: r for r in data["sensors"]["noise"] if r["test"] and r["sensor"] is None}
+    for name, scenario in (("B", scenarios.B), ("C", scenarios.C)):
+        result = closed_loop.run(scenario)
+        # the same run rebuilt from analyze's plain-data description: identical numbers
+        assert rows[name]["max_abs_phi_deg"] == metrics.max_abs_phi_deg(result)
+        assert rows[name]["max_abs_T_delta"] == metrics.max_abs_T_delta(result)
+    targets = {t["target"]: t for t in data["targets"]}
+    assert targets["test C peak <= 2.75 deg"]["met"] == (rows["C"]["max_abs_phi_deg"] <= 2.75)
+    assert targets["test B never saturated"]["met"] == (rows["B"]["saturated_s"] == 0.0)

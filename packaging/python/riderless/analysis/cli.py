@@ -121,6 +121,34 @@ def run_recovery(design: Design, campaign: Campaign, speeds) -> dict:
     }
 
 
+def targets(result: dict) -> list[dict]:
+    """The issue's targets for the design, each with what was measured (where it was measured)."""
+    out = []
+
+    def target(text: str, measured, met: bool) -> None:
+        out.append({"target": text, "measured": measured, "met": bool(met)})
+
+    if "monte_carlo" in result:
+        for e in result["monte_carlo"]["bounds"]:
+            if abs(e["bound"] - 0.2) < 1e-12:
+                target(f"0 of {e['draws']} ±20 % draws unstable", f"{e['unstable']} of {e['draws']}", e["unstable"] == 0)
+    if "margins" in result:
+        alpha = result["margins"]["summary"]["disk_margin_min"]
+        target("smallest disk margin >= 0.65", f"{alpha:.3f}", alpha >= 0.65)
+    if "sensors" in result:
+        for r in result["sensors"]["noise"]:
+            if r["test"] == "C" and r["sensor"] is None:
+                target("test C peak <= 2.75 deg", f"{r['max_abs_phi_deg']:.2f} deg", r["max_abs_phi_deg"] <= 2.75)
+            if r["test"] == "B" and r["sensor"] is None:
+                target("test B never saturated", f"{r['saturated_s']:.2f} s at T_max", r["saturated_s"] == 0.0)
+    if "recovery" in result:
+        for r in result["recovery"]["results"]:
+            if r["kind"] == "roll" and r["v"] == 1.0:
+                # the first default design recovers 3.70 deg; larger means by more than the bisection's 0.01 deg
+                target("initial roll recovered at 1 m/s > 3.70 deg", f"{r['largest']:.2f} deg", r["largest"] > 3.71)
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("analyses", nargs="*", metavar="ANALYSIS", help=f"all (the default) or any of: {', '.join(ANALYSES)}")
@@ -168,6 +196,7 @@ def main(argv=None) -> int:
         if "recovery" in chosen:
             result["recovery"] = run_recovery(design, campaign, args.recovery_speeds)
         workers = campaign.worker_count
+    result["targets"] = targets(result)
     stages = campaign.stages
     result["campaign"] = {
         "workers": workers,

@@ -212,8 +212,8 @@ def summary(report: dict) -> str:
                 what = f"roll bias {m['phi_bias_deg']} deg" if m["phi_bias_deg"] else f"gyro bias {m['gyro_bias_deg_s']} deg/s"
                 rows.append((f"{what} at {r['v']} m/s", f"lean {r['steady_phi_deg']:+.3f} deg, steer {r['steady_delta_deg']:+.2f} deg (equilibrium {r['predicted_phi_deg']:+.3f}, {r['predicted_delta_deg']:+.2f})"))
         for r in report["sensors"]["noise"]:
-            where = "test C" if r["slap"] else f"v = {r['profile'][1]} m/s"
-            rows.append((f"nominal sensors, {where}", f"rms phi {r['rms_phi_deg']:.4f} deg, max |phi| {r['max_abs_phi_deg']:.3f} deg, rms T_delta {r['rms_T_delta']:.3f} N.m, max {r['max_abs_T_delta']:.2f} N.m, saturated {r['saturated_s']:.2f} s"))
+            where = f"test {r['test']}" if r["test"] else f"v = {r['profile'][1]} m/s"
+            rows.append((f"{'nominal' if r['sensor'] else 'exact'} sensors, {where}", f"rms phi {r['rms_phi_deg']:.4f} deg, max |phi| {r['max_abs_phi_deg']:.3f} deg, rms T_delta {r['rms_T_delta']:.3f} N.m, max {r['max_abs_T_delta']:.2f} N.m, saturated {r['saturated_s']:.2f} s"))
     if "profiles" in report:
         p = report["profiles"]
         for scan in (p["triangle"], p["switching"]):
@@ -229,6 +229,9 @@ def summary(report: dict) -> str:
 
         rows.append((f"largest slap ({r['slap_width_s']} s)", ", ".join(f"{at(x, '.1f')} N.m at {x['v']:g}" for x in slaps)))
         rows.append(("largest initial roll", ", ".join(f"{at(x, '.2f')} deg at {x['v']:g}" for x in rolls)))
+    for t in report.get("targets", []):
+        verdict = "met" if t["met"] else "NOT met"
+        rows.append((f"target: {t['target']}", f"{verdict} (measured {t['measured']})"))
     if "campaign" in report:
         c = report["campaign"]
         rows.append(("campaign", f"{c['workers']} workers, {c['seconds']:.1f} s, {c['fmu_runs']} FMU runs"))

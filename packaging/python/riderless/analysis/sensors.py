@@ -130,23 +130,29 @@ NOISE_DURATION = 20.0
 def noise_runs(design, seed: int, speeds=NOISE_SPEEDS, model: SensorModel = NOMINAL) -> list:
     from riderless.analysis.runs import Run  # noqa: PLC0415
 
-    seeds = np.random.SeedSequence([seed, 7]).spawn(len(speeds) + 1)
+    seeds = np.random.SeedSequence([seed, 7]).spawn(len(speeds) + 2)
     out = [
         Run(str(design.dist), NOISE_DURATION, design.h, ("constant", float(v)), sensor=model, seed=s)
         for v, s in zip(speeds, seeds, strict=False)
     ]
-    # test C (riderless.scenarios.C) with the same sensors
-    out.append(Run(str(design.dist), 12.0, design.h, ("ramp", 2.1, 1.7, 12.0), slap=(26.0, 0.05, 0.0), sensor=model, seed=seeds[-1]))
+    # the paper's tests B and C (riderless.scenarios.B, C), with exact sensors and with these
+    for sensor, b_seed, c_seed in ((None, None, None), (model, seeds[-2], seeds[-1])):
+        out.append(Run(str(design.dist), 15.0, design.h, ("ramp", 1.7, 1.0, 14.0), phi0_deg=-2.25, sensor=sensor, seed=b_seed))
+        out.append(
+            Run(str(design.dist), 12.0, design.h, ("ramp", 2.1, 1.7, 12.0), slap=(26.0, 0.05, 0.0), sensor=sensor, seed=c_seed)
+        )
     return out
 
 
 def summarize_noise(design, run, result) -> dict:
     held = result.T_delta[:-1]
     settled = result.time >= 2.0
+    test = "C" if run.slap else "B" if run.v[0] == "ramp" else None
     return {
+        "test": test,
         "profile": list(run.v),
         "slap": list(run.slap),
-        "sensor": run.sensor.to_json(),
+        "sensor": run.sensor.to_json() if run.sensor else None,
         "rms_phi_deg": float(np.sqrt(np.mean(result.phi_deg[settled] ** 2))),
         "max_abs_phi_deg": float(np.max(np.abs(result.phi_deg))),
         "rms_T_delta": float(np.sqrt(np.mean(held[settled[:-1]] ** 2))),
