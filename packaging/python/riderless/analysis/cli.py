@@ -170,9 +170,12 @@ def main(argv=None) -> int:
     if unknown:
         parser.error(f"unknown analysis {', '.join(unknown)}: choose all or any of {', '.join(ANALYSES)}")
     chosen = ANALYSES if not args.analyses or "all" in args.analyses else tuple(a for a in ANALYSES if a in args.analyses)
-    for name, value, low in (("--draws", args.draws, 0), ("--refine", args.refine, 1), ("--mc-stride", args.mc_stride, 1)):
+    checks = (("--draws", args.draws, 0), ("--refine", args.refine, 1), ("--mc-stride", args.mc_stride, 1), ("--workers", args.workers, 1))
+    for name, value, low in checks:
         if value < low:
             parser.error(f"{name} {value}: must be at least {low}")
+    if any(not 0.0 < v <= 100.0 for v in args.recovery_speeds):
+        parser.error(f"--recovery-speeds {args.recovery_speeds}: each must lie in (0, 100] m/s")
     if any(not 0.0 <= b < 1.0 for b in args.bounds):
         parser.error(f"--bounds {args.bounds}: each must lie in [0, 1)")
     out = args.out or args.dist / "analysis"

@@ -13,6 +13,7 @@ zero-order hold of (A(v), B) over h.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -149,6 +150,12 @@ def spectral_radius(phi: np.ndarray) -> np.ndarray:
     return np.max(np.abs(np.linalg.eigvals(phi)), axis=-1)
 
 
+@functools.cache
+def _controller(path: Path) -> FmuFile:
+    """LPVController.fmu, extracted once per process."""
+    return FmuFile.open(path)
+
+
 @dataclass(frozen=True)
 class Design:
     """What `analyze` analyses: one built controller on one bicycle."""
@@ -176,7 +183,7 @@ class Design:
         fine = np.concatenate(
             [np.linspace(grid[j], grid[j + 1], refine, endpoint=False) for j in range(len(grid) - 1)] + [grid[-1:]]
         )
-        controller = FmuFile.open(dist / CONTROLLER_FMU)
+        controller = _controller(dist / CONTROLLER_FMU)
         gains, inside = reported_gains(controller, fine)
         if not inside.all():
             raise ValueError(f"LPVController.fmu says speeds {fine[~inside]} are outside its schedule")
@@ -197,7 +204,7 @@ class Design:
 
     def gains_at(self, speeds) -> np.ndarray:
         """K(v) at any speeds of the range, as the FMU reports them."""
-        gains, _ = reported_gains(FmuFile.open(self.dist / CONTROLLER_FMU), np.atleast_1d(speeds))
+        gains, _ = reported_gains(_controller(self.dist / CONTROLLER_FMU), np.atleast_1d(speeds))
         return np.asarray(gains, dtype=float)
 
     def closed_loop(self, coefficients: Coefficients | None = None) -> np.ndarray:
