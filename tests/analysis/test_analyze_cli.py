@@ -98,6 +98,8 @@ def test_recovery_and_bias_figures_are_physical(report):
         assert r["largest"] > 0 and r["smallest_failed"] - r["largest"] <= (0.1 if kind == "slap" else 0.01) + 1e-12
     assert rec[("slap", 1.0)]["saturated_s"] > 0.0
     for row in data["sensors"]["bias"]:
+        # the default design settles at every speed, at the sampled loop's equilibrium
+        assert row["settled"]
         assert row["steady_phi_deg"] == pytest.approx(row["predicted_phi_deg"], abs=1e-8)
 
 

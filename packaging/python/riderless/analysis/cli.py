@@ -115,7 +115,7 @@ def run_recovery(design: Design, campaign: Campaign, speeds) -> dict:
     return {
         "slap_width_s": recovery.SLAP_WIDTH,
         "duration_s": recovery.DURATION,
-        "recovered_deg": 0.01,
+        "recovered": "over the last 2 s never at T_max, and max |phi| over the last second below that over the second before",
         "T_max": design.T_max,
         "results": [vars(r) for r in results],
     }

@@ -1,9 +1,9 @@
 """The largest recoverable slap and initial roll per speed, with the actuator saturated at +-T_max.
 
 Through the real FMUs at constant speed for `duration` seconds, starting upright (slap) or
-from phi(0) (initial roll) with the other states at rest. A run has recovered when |phi| is
-back under RECOVERED_DEG over its last second (riderless.analysis.runs); the linear model
-has no fall, so none is imposed. Recovery is taken as monotone in the amplitude: the
+from phi(0) (initial roll) with the other states at rest. A run has recovered when it ends
+unsaturated and decaying (riderless.analysis.runs.recovered); the linear model has no fall,
+so none is imposed, but the peak roll of the largest recovered run is reported. Recovery is taken as monotone in the amplitude: the
 amplitude is doubled until a run fails, then bisected to `tolerance`.
 
 The slap is a roll torque pulse of `width` seconds (the scenario C model: 0.05 s, 5 samples);
@@ -65,7 +65,7 @@ def largest_recovered(task: RecoveryTask) -> Recovery:
         nonlocal runs
         runs += 1
         result = execute(_with_amplitude(task, amplitude))
-        return recovered(result), result
+        return recovered(result, task.T_max), result
 
     low, high, failed = 0.0, task.start, False
     while high < task.limit:

@@ -138,7 +138,7 @@ def recovery_figure(section: dict, path: Path) -> Path:
         a.set_ylabel(label)
         a.grid(True, alpha=0.3)
     ax[0].set_title(f"slap of {section['slap_width_s']} s, T_max = {section['T_max']} N.m")
-    ax[1].set_title("recovered: |phi| < 0.01 deg in the last second")
+    ax[1].set_title("recovered: unsaturated and decaying at the end")
     return _save(fig, path)
 
 
@@ -210,7 +210,14 @@ def summary(report: dict) -> str:
             if r["v"] == 1.7 or r["v"] == report["sensors"]["bias"][0]["v"]:
                 m = r["sensor"]
                 what = f"roll bias {m['phi_bias_deg']} deg" if m["phi_bias_deg"] else f"gyro bias {m['gyro_bias_deg_s']} deg/s"
-                rows.append((f"{what} at {r['v']} m/s", f"lean {r['steady_phi_deg']:+.3f} deg, steer {r['steady_delta_deg']:+.2f} deg (equilibrium {r['predicted_phi_deg']:+.3f}, {r['predicted_delta_deg']:+.2f})"))
+                if r["settled"]:
+                    text = f"lean {r['steady_phi_deg']:+.3f} deg, steer {r['steady_delta_deg']:+.2f} deg (the loop's equilibrium)"
+                else:
+                    text = (
+                        f"not settled after 20 s (phi {r['steady_phi_deg']:+.3g} deg); equilibrium lean {r['predicted_phi_deg']:+.3f} deg, "
+                        f"steer {r['predicted_delta_deg']:+.2f} deg, T_delta {r['equilibrium_T_delta']:+.2f} N.m"
+                    )
+                rows.append((f"{what} at {r['v']} m/s", text))
         for r in report["sensors"]["noise"]:
             where = f"test {r['test']}" if r["test"] else f"v = {r['profile'][1]} m/s"
             rows.append((f"{'nominal' if r['sensor'] else 'exact'} sensors, {where}", f"rms phi {r['rms_phi_deg']:.4f} deg, max |phi| {r['max_abs_phi_deg']:.3f} deg, rms T_delta {r['rms_T_delta']:.3f} N.m, max {r['max_abs_T_delta']:.2f} N.m, saturated {r['saturated_s']:.2f} s"))
@@ -229,6 +236,7 @@ def summary(report: dict) -> str:
 
         rows.append((f"largest slap ({r['slap_width_s']} s)", ", ".join(f"{at(x, '.1f')} N.m at {x['v']:g}" for x in slaps)))
         rows.append(("largest initial roll", ", ".join(f"{at(x, '.2f')} deg at {x['v']:g}" for x in rolls)))
+        rows.append(("  their peak roll (deg)", ", ".join(f"{x['peak_phi_deg']:.1f}/{y['peak_phi_deg']:.1f} at {x['v']:g}" for x, y in zip(slaps, rolls, strict=False))))
     for t in report.get("targets", []):
         verdict = "met" if t["met"] else "NOT met"
         rows.append((f"target: {t['target']}", f"{verdict} (measured {t['measured']})"))

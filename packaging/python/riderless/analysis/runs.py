@@ -14,10 +14,8 @@ import numpy as np
 from riderless import scenarios
 from riderless.analysis.campaign import closed_loop
 from riderless.analysis.sensors import SensorModel
+from riderless.metrics import SATURATION_RELATIVE_TOLERANCE
 
-# A run has recovered when |phi| over its last second stays below this (deg): a recovered
-# run decays at the design's rate (>= 2 1/s), so after seconds it is orders of magnitude below.
-RECOVERED_DEG = 0.01
 
 
 @dataclass(frozen=True)
@@ -71,7 +69,21 @@ def execute(run: Run):
     return closed_loop(run.dist).run(run.scenario(), sensor=sensor)
 
 
-def recovered(result) -> bool:
-    phi = result.phi_deg
-    last = result.time >= result.time[-1] - 1.0
-    return bool(np.all(np.isfinite(phi)) and np.max(np.abs(phi[last])) < RECOVERED_DEG)
+def recovered(result, T_max: float) -> bool:
+    """Back in the linear region and decaying: over the last 2 s the command never saturates, and
+    max |phi| over the last second is below that over the second before (and below the peak).
+
+    Unsaturated, the loop is the frozen-speed sampled loop, which is stable, so such a run
+    decays to zero, however slowly the design's decay rate makes it; a run that is caught
+    in saturation grows (it falls) or keeps oscillating at the limit.
+    """
+    phi = np.abs(result.phi_deg)
+    if not np.all(np.isfinite(phi)):
+        return False
+    t_end = result.time[-1]
+    last = result.time >= t_end - 1.0
+    before = (result.time >= t_end - 2.0) & ~last
+    held = np.abs(result.T_delta[:-1])[(result.time >= t_end - 2.0)[:-1]]
+    unsaturated = bool(np.all(held < T_max * (1.0 - SATURATION_RELATIVE_TOLERANCE)))
+    tail = np.max(phi[last])
+    return unsaturated and (tail == 0.0 or (tail < np.max(phi[before]) and tail < np.max(phi)))

@@ -111,8 +111,14 @@ def bias_runs(design, speeds=BIAS_SPEEDS) -> list:
 def summarize_bias(design, run, result) -> dict:
     m = run.sensor
     offset = np.radians([m.phi_bias_deg, 0.0, m.gyro_bias_deg_s, 0.0])
-    predicted = np.degrees(steady_state(design, run.v[1], offset))
+    equilibrium = steady_state(design, run.v[1], offset)
+    predicted = np.degrees(equilibrium)
+    settled = bool(np.all(np.abs(np.degrees(result.x[-1]) - predicted) < 1e-6))
     return {
+        # False when the run is not at the equilibrium after STEADY_DURATION: the equilibrium's
+        # command may lie beyond T_max (then the bicycle falls) or the decay be too slow
+        "settled": settled,
+        "equilibrium_T_delta": float(design.gains_at([run.v[1]])[0] @ (equilibrium + offset)),
         "v": run.v[1],
         "sensor": m.to_json(),
         "steady_phi_deg": float(result.phi_deg[-1]),
