@@ -5,7 +5,8 @@ Both clusters are started once and kept; each repetition times one map of `--run
 (10 s at constant speed from phi(0) = 1 deg with the nominal noisy sensors, fresh FMU
 instances per run, FMUs already extracted on every worker) on the 1-worker cluster, then on
 the 2-worker one, alternating, so both see the same machine load. Prints the median runs
-per second of each and their ratio, and the load average.
+per second of each and their ratio, the load average, and the median CPU time of a run on a
+worker (what a run costs whatever else the machine is doing).
 """
 
 from __future__ import annotations
@@ -36,6 +37,13 @@ def runs(dist: Path, count: int, seed: int) -> list[Run]:
     ]
 
 
+def timed(run: Run) -> float:
+    """One run on the worker; its CPU seconds (what the run costs whatever else the machine does)."""
+    start = time.process_time()
+    execute(run)
+    return time.process_time() - start
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--dist", type=Path, default=REPO_ROOT / "dist")
@@ -44,19 +52,22 @@ def main() -> int:
     args = parser.parse_args()
     tasks = runs(args.dist.resolve(), args.runs, 1)
     rates: dict[int, list[float]] = {1: [], 2: []}
+    cpu: list[float] = []
     with Campaign(workers=1, progress=False) as one, Campaign(workers=2, progress=False) as two:
         for c in (one, two):  # every worker extracts the FMUs before any timing
             c.client.run(load_fmus, str(args.dist.resolve()))
         for _ in range(args.repetitions):
             for workers, c in ((1, one), (2, two)):
                 start = time.perf_counter()
-                c.map("bench", execute, tasks)
+                cpu += c.map("bench", timed, tasks)
                 rates[workers].append(args.runs / (time.perf_counter() - start))
     r1, r2 = statistics.median(rates[1]), statistics.median(rates[2])
     print(f"{args.runs} runs of 1000 steps (10 s), medians of {args.repetitions}, load average {os.getloadavg()[0]:.2f}:")
     print(f"  1 worker : {r1:6.2f} runs/s   (each: {', '.join(f'{r:.2f}' for r in rates[1])})")
     print(f"  2 workers: {r2:6.2f} runs/s   (each: {', '.join(f'{r:.2f}' for r in rates[2])})")
     print(f"  ratio 2/1: {r2 / r1:.2f}")
+    per_run = statistics.median(cpu)
+    print(f"  CPU time per run (median of {len(cpu)}): {1e3 * per_run:.0f} ms, i.e. {1 / per_run:.1f} runs/s per idle core")
     return 0
 
 

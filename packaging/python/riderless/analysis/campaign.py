@@ -79,6 +79,7 @@ class Campaign:
                 env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
             )
             self.client = Client(self.cluster)
+            self.client.wait_for_workers(self.workers, timeout=120)
         return self
 
     def __exit__(self, *exc) -> None:
