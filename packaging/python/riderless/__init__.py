@@ -7,6 +7,8 @@
 - master: the Gauss-Seidel (and Jacobi) master over BicycleLPV.fmu + LPVController.fmu, and its CLI
 - metrics: the numbers a closed-loop run is judged by
 - plots, figures: the PNG files of dist/figures/
+- analysis: `analyze`, the robustness evidence (margins, Monte-Carlo, sensors, profiles, recovery) on Dask
 
-Command lines (from the repository root): packaging/python/master.py, packaging/python/figures.py.
+Command lines (from the repository root): packaging/python/master.py, packaging/python/figures.py,
+packaging/python/analyze.py.
 """

@@ -7,8 +7,10 @@
 - sensors: gyro noise and bias, encoder quantization, filtered differentiation of the steer angle
 - profiles: speed triangles and switching beyond the design's rate bound
 - recovery: the largest recoverable slap and initial roll per speed, with saturation
+- runs: closed-loop runs through the real FMUs, described as plain data for the workers
 - campaign: the Dask client the campaigns run on; FMUs loaded once per worker
 - report: the JSON, the figures and the summary table
+- cli: the command line, which runs the chosen analyses and the issue's targets
 
 Command line (from the repository root): packaging/python/analyze.py.
 """
