@@ -22,7 +22,7 @@ import numpy as np
 
 from riderless.analysis import margins, profiles, recovery, report, sensors, uncertainty
 from riderless.analysis.campaign import Campaign
-from riderless.analysis.design import Design
+from riderless.analysis.design import Design, closed_loop_matrices, spectral_radius
 from riderless.analysis.runs import execute
 from riderless.master import REPO_ROOT
 
@@ -58,6 +58,12 @@ def run_monte_carlo(design: Design, campaign: Campaign, bounds, draws: int, seed
         tasks = uncertainty.tasks(design, bound, draws, seed, speeds, gains)
         merged = uncertainty.merge(campaign.map(f"monte-carlo ±{100 * bound:g} %", uncertainty.run_draws, tasks))
         bad = np.flatnonzero(merged.unstable)
+        worst = int(np.argmax(merged.worst_radius)) if draws else None
+        worst_curve = (
+            spectral_radius(closed_loop_matrices(uncertainty.perturbed(design.coefficients, merged.factors[worst]), speeds, gains, design.h))
+            if draws
+            else np.array([])
+        )
         out.append(
             {
                 "bound": bound,
@@ -71,6 +77,8 @@ def run_monte_carlo(design: Design, campaign: Campaign, bounds, draws: int, seed
                     {"draw": int(i), "radius": float(merged.worst_radius[i]), "v": float(merged.worst_speed[i]), "factors": merged.factors[i].tolist()}
                     for i in bad[:50]
                 ],
+                # the draw with the largest radius: its radius at every speed (worst_cases.png)
+                "worst_draw": None if worst is None else {"draw": worst, "factors": merged.factors[worst].tolist(), "v": speeds.tolist(), "radius": worst_curve.tolist()},
             }
         )
     return {

@@ -143,7 +143,7 @@ def recovery_figure(section: dict, path: Path) -> Path:
 
 
 def worst_cases_figure(report: dict, path: Path) -> Path:
-    fig, ax = plt.subplots(1, 2, figsize=(9.0, 3.6))
+    fig, ax = plt.subplots(1, 3, figsize=(13.5, 3.6))
     recovery = report.get("recovery")
     if recovery:
         for r in recovery["results"]:
@@ -159,9 +159,21 @@ def worst_cases_figure(report: dict, path: Path) -> Path:
             ax[1].semilogy(run["time"], np.abs(run["phi_deg"]) + 1e-12, label=f"{kind} {p:.3g}")
         ax[1].set_title("speed profiles through the FMUs, phi(0) = 0.5 deg")
         ax[1].legend(fontsize=7)
-    for a in ax:
+    for a in ax[:2]:
         a.set_xlabel("t (s)")
         a.set_ylabel("phi (deg)" if a is ax[0] else "|phi| (deg)")
+    monte_carlo = report.get("monte_carlo")
+    if monte_carlo:
+        for e in monte_carlo["bounds"]:
+            if e.get("worst_draw"):
+                w = e["worst_draw"]
+                ax[2].plot(w["v"], w["radius"], label=f"±{100 * e['bound']:g} %: draw {w['draw']}")
+        ax[2].axhline(1.0, color="k", lw=0.8)
+        ax[2].set_title("worst model-error draw: sampled loop")
+        ax[2].set_xlabel("v (m/s)")
+        ax[2].set_ylabel("spectral radius of Ad + Bd K")
+        ax[2].legend(fontsize=7)
+    for a in ax:
         a.grid(True, alpha=0.3)
     return _save(fig, path)
 
@@ -180,7 +192,7 @@ def figures(report: dict, out: Path) -> list[str]:
     for name, draw in FIGURES.items():
         if name in report:
             written.append(draw(report[name], out / f"{name}.png").name)
-    if "recovery" in report or "profiles" in report:
+    if "recovery" in report or "profiles" in report or "monte_carlo" in report:
         written.append(worst_cases_figure(report, out / "worst_cases.png").name)
     return written
 
