@@ -31,6 +31,16 @@ pub(crate) const INSTANCE_MAGIC: u64 = 0x5244_4c53_494e_5354; // "RDLSINST"
 /// `t = k·h` instead of summing differ by a few ulps per step.
 const TIME_RELATIVE_TOLERANCE: f64 = 1e-9;
 
+/// Whether a step ending at `end` computes past `stop` (FMI 2.0 §4.2.2: the FMU
+/// must then return `fmi2Error`). A master that sums its steps lands a few ulps
+/// past `stop` (100 × 0.01 is 1.0000000000000007, 5 ulps), and its rounding
+/// grows with the number of steps: [`TIME_RELATIVE_TOLERANCE`] of the stop time
+/// (at least of 1 s, so that a stop at 0 has a tolerance too) covers millions of
+/// summed steps and is still far below any step a master would take.
+pub(crate) fn ends_beyond(end: f64, stop: f64) -> bool {
+    end - stop > TIME_RELATIVE_TOLERANCE * stop.abs().max(1.0)
+}
+
 /// The arguments of `fmi2Instantiate`, already converted from C.
 #[derive(Debug)]
 pub struct InstantiateArgs<'a> {
@@ -356,6 +366,17 @@ impl<M: Model> Instance<M> {
                 f,
                 &format!("the step from {time} by {step} ends beyond the finite numbers"),
             );
+        }
+        if let Some(stop) = self.stop_time {
+            if ends_beyond(time + step, stop) {
+                return self.refuse(
+                    f,
+                    &format!(
+                        "the step from {time} by {step} ends at {} beyond stopTime {stop} set by fmi2SetupExperiment",
+                        time + step
+                    ),
+                );
+            }
         }
         self.log
             .call(|| format!("{}(t={time}, h={step})", f.name()));

@@ -301,3 +301,51 @@ fn debug_logging_categories_switch_and_unknown_names_are_refused() {
     i.do_step(0.1, 0.1);
     assert_eq!(i.log.captured.borrow().len(), before, "all categories off");
 }
+
+fn with_stop(stop: f64) -> Box<Instance<Integrator>> {
+    let mut i = testing::instance::<Integrator>();
+    assert_eq!(i.setup_experiment(0.0, Some(stop)), Fmi2Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+    i
+}
+
+#[test]
+fn a_step_may_end_at_stop_time_and_at_its_summed_rounding() {
+    // The step that ends exactly at stopTime.
+    let mut i = with_stop(1.0);
+    assert_eq!(i.do_step(0.0, 0.5), Fmi2Status::Ok);
+    assert_eq!(i.do_step(0.5, 0.5), Fmi2Status::Ok);
+    assert_eq!(i.time(), 1.0);
+    // A master that adds 0.01 a hundred times ends 5 ulps past 1.0.
+    let mut i = with_stop(1.0);
+    let mut t = 0.0_f64;
+    for _ in 0..100 {
+        assert_eq!(i.do_step(t, 0.01), Fmi2Status::Ok, "at t = {t}");
+        t += 0.01;
+    }
+    assert_eq!(t, 1.0000000000000007, "the rounding this test is about");
+    assert_eq!(i.state(), State::StepComplete);
+}
+
+#[test]
+fn a_step_beyond_stop_time_is_an_error_naming_both_times() {
+    let mut i = with_stop(1.0);
+    assert_eq!(i.do_step(0.0, 1.0), Fmi2Status::Ok);
+    assert_eq!(i.do_step(1.0, 0.125), Fmi2Status::Error);
+    let msg = last_message(&i);
+    assert!(msg.contains("ends at 1.125 beyond stopTime 1"), "{msg}");
+    assert_eq!(i.time(), 1.0, "the refused step does not advance time");
+    // Just past the tolerance (1e-9 relative) is refused as well.
+    let mut i = with_stop(1.0);
+    assert_eq!(i.do_step(0.0, 1.0 + 2e-9), Fmi2Status::Error);
+    // Without a stop time nothing limits the steps; after reset the stop time is gone.
+    let mut i = initialized();
+    assert_eq!(i.do_step(0.0, 1e6), Fmi2Status::Ok);
+    let mut i = with_stop(0.0);
+    assert_eq!(i.do_step(0.0, 0.01), Fmi2Status::Error);
+    assert_eq!(i.reset(), Fmi2Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+    assert_eq!(i.do_step(0.0, 0.01), Fmi2Status::Ok);
+}
