@@ -45,6 +45,7 @@ pub(crate) fn example() -> ModelDescription {
         author: "riderless developers".to_owned(),
         version: "0.1.0".to_owned(),
         generation_tool: "riderless model-description".to_owned(),
+        model_exchange: None,
         co_simulation: CoSimulation {
             model_identifier: "BicycleLPV".to_owned(),
             needs_execution_tool: false,

@@ -6,7 +6,8 @@ use quick_xml::{Reader, XmlVersion};
 
 use crate::{
     BaseUnit, Causality, CoSimulation, DefaultExperiment, DependencyKind, DescriptionError,
-    DisplayUnit, Initial, LogCategory, ModelDescription, ScalarVariable, Unit, Value, Variability,
+    DisplayUnit, Initial, LogCategory, ModelDescription, ModelExchange, ScalarVariable, Unit,
+    Value, Variability,
 };
 
 fn error(message: String) -> DescriptionError {
@@ -202,12 +203,13 @@ pub fn parse_xml(xml: &str) -> Result<(ModelDescription, String), DescriptionErr
     if let Some(count) = a.take("numberOfEventIndicators") {
         if count != "0" {
             return Err(error(format!(
-                "numberOfEventIndicators is {count}; a co-simulation FMU here has none"
+                "numberOfEventIndicators is {count}; the FMUs here have none"
             )));
         }
     }
     a.finish()?;
 
+    let mut model_exchange = None;
     let mut co_simulation = None;
     let mut unit_definitions = Vec::new();
     let mut log_categories = Vec::new();
@@ -216,6 +218,9 @@ pub fn parse_xml(xml: &str) -> Result<(ModelDescription, String), DescriptionErr
     let mut structure = None;
     for child in &root.children {
         match child.name.as_str() {
+            "ModelExchange" if model_exchange.is_none() => {
+                model_exchange = Some(read_model_exchange(child)?);
+            }
             "CoSimulation" if co_simulation.is_none() => {
                 co_simulation = Some(read_co_simulation(child)?);
             }
@@ -236,7 +241,7 @@ pub fn parse_xml(xml: &str) -> Result<(ModelDescription, String), DescriptionErr
                     .iter()
                     .map(|v| read_variable(&child.name, v))
                     .collect::<Result<Vec<_>, _>>()?;
-                variables = Some(list);
+                variables = Some(resolve_derivatives(list)?);
             }
             "ModelStructure" if structure.is_none() => structure = Some(child),
             _ => return Err(unsupported(&root.name, child)),
@@ -248,6 +253,7 @@ pub fn parse_xml(xml: &str) -> Result<(ModelDescription, String), DescriptionErr
         author,
         version,
         generation_tool,
+        model_exchange,
         co_simulation: co_simulation
             .ok_or_else(|| error("there is no <CoSimulation> element".to_owned()))?,
         unit_definitions,
@@ -261,6 +267,46 @@ pub fn parse_xml(xml: &str) -> Result<(ModelDescription, String), DescriptionErr
     read_structure(structure, &mut md)?;
     md.validate()?;
     Ok((md, guid))
+}
+
+fn read_model_exchange(element: &Element) -> Result<ModelExchange, DescriptionError> {
+    no_children(element)?;
+    let mut a = Attributes::of(element);
+    let me = ModelExchange {
+        model_identifier: a.required("modelIdentifier")?,
+        needs_execution_tool: a.boolean("needsExecutionTool")?,
+        completed_integrator_step_not_needed: a.boolean("completedIntegratorStepNotNeeded")?,
+        can_be_instantiated_only_once_per_process: a
+            .boolean("canBeInstantiatedOnlyOncePerProcess")?,
+        can_not_use_memory_management_functions: a.boolean("canNotUseMemoryManagementFunctions")?,
+        can_get_and_set_fmu_state: a.boolean("canGetAndSetFMUstate")?,
+        can_serialize_fmu_state: a.boolean("canSerializeFMUstate")?,
+        provides_directional_derivative: a.boolean("providesDirectionalDerivative")?,
+    };
+    a.finish()?;
+    Ok(me)
+}
+
+/// Each variable's `derivative` index as the name of its state.
+fn resolve_derivatives(
+    list: Vec<(ScalarVariable, Option<usize>)>,
+) -> Result<Vec<ScalarVariable>, DescriptionError> {
+    let names: Vec<String> = list.iter().map(|(v, _)| v.name.clone()).collect();
+    list.into_iter()
+        .map(|(mut v, derivative)| {
+            if let Some(i) = derivative {
+                let state = i.checked_sub(1).and_then(|i| names.get(i)).ok_or_else(|| {
+                    error(format!(
+                        "variable \"{}\": derivative=\"{i}\" is no variable index (1..={})",
+                        v.name,
+                        names.len()
+                    ))
+                })?;
+                v.derivative_of = Some(state.clone());
+            }
+            Ok(v)
+        })
+        .collect()
 }
 
 fn read_co_simulation(element: &Element) -> Result<CoSimulation, DescriptionError> {
@@ -380,7 +426,11 @@ fn read_default_experiment(element: &Element) -> Result<DefaultExperiment, Descr
     Ok(experiment)
 }
 
-fn read_variable(parent: &str, element: &Element) -> Result<ScalarVariable, DescriptionError> {
+/// A variable and its `derivative` index, resolved to a name once all are read.
+fn read_variable(
+    parent: &str,
+    element: &Element,
+) -> Result<(ScalarVariable, Option<usize>), DescriptionError> {
     expect_name(parent, element, "ScalarVariable")?;
     let mut a = Attributes::of(element);
     let name = a.required("name")?;
@@ -415,6 +465,11 @@ fn read_variable(parent: &str, element: &Element) -> Result<ScalarVariable, Desc
     };
     no_children(typed)?;
     let mut t = Attributes::of(typed);
+    let derivative = if typed.name == "Real" {
+        t.parsed("derivative")?
+    } else {
+        None
+    };
     let value = match typed.name.as_str() {
         "Real" => Value::Real {
             start: t.parsed("start")?,
@@ -437,7 +492,7 @@ fn read_variable(parent: &str, element: &Element) -> Result<ScalarVariable, Desc
         _ => return Err(unsupported(&element.name, typed)),
     };
     t.finish()?;
-    Ok(ScalarVariable {
+    let variable = ScalarVariable {
         name,
         value_reference,
         description,
@@ -446,7 +501,9 @@ fn read_variable(parent: &str, element: &Element) -> Result<ScalarVariable, Desc
         initial,
         value,
         dependencies: None,
-    })
+        derivative_of: None,
+    };
+    Ok((variable, derivative))
 }
 
 /// The `(index, dependencies)` of each `Unknown` in a list.
@@ -509,11 +566,13 @@ fn read_structure(element: &Element, md: &mut ModelDescription) -> Result<(), De
     no_attributes(element)?;
     let count = md.variables.len();
     let mut outputs = Vec::new();
+    let mut derivatives = Vec::new();
     let mut initial_unknowns = Vec::new();
     for child in &element.children {
         no_attributes(child)?;
         match child.name.as_str() {
             "Outputs" => outputs = read_unknowns(child, count)?,
+            "Derivatives" => derivatives = read_unknowns(child, count)?,
             "InitialUnknowns" => initial_unknowns = read_unknowns(child, count)?,
             _ => return Err(unsupported(&element.name, child)),
         }
@@ -525,6 +584,13 @@ fn read_structure(element: &Element, md: &mut ModelDescription) -> Result<(), De
             md.output_indices()
         )));
     }
+    let listed: Vec<usize> = derivatives.iter().map(|(i, _)| *i).collect();
+    if listed != md.derivative_indices() {
+        return Err(error(format!(
+            "ModelStructure/Derivatives lists {listed:?}, but the state derivatives are {:?}",
+            md.derivative_indices()
+        )));
+    }
     let listed: Vec<usize> = initial_unknowns.iter().map(|(i, _)| *i).collect();
     if listed != md.initial_unknown_indices() {
         return Err(error(format!(
@@ -532,7 +598,11 @@ fn read_structure(element: &Element, md: &mut ModelDescription) -> Result<(), De
             md.initial_unknown_indices()
         )));
     }
-    for (index, dependencies) in outputs.into_iter().chain(initial_unknowns) {
+    for (index, dependencies) in outputs
+        .into_iter()
+        .chain(derivatives)
+        .chain(initial_unknowns)
+    {
         let Some(dependencies) = dependencies else {
             continue;
         };
@@ -601,6 +671,62 @@ mod tests {
         let (parsed, guid) = round_trip(&md);
         assert_eq!(parsed, md);
         assert_eq!(Ok(guid), md.guid());
+    }
+
+    /// `example()` with a Model Exchange interface: `phi` (an output) is a state,
+    /// `der_phi` its derivative, depending on the state and an input.
+    fn with_model_exchange() -> ModelDescription {
+        let mut md = example();
+        md.model_exchange = Some(ModelExchange {
+            model_identifier: md.co_simulation.model_identifier.clone(),
+            needs_execution_tool: false,
+            completed_integrator_step_not_needed: true,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        });
+        md.variables.push(
+            ScalarVariable::real("der_phi", RealRef::new(50))
+                .derivative_of("phi")
+                .depends_on(&[
+                    ("phi", crate::DependencyKind::Fixed),
+                    ("T_delta", crate::DependencyKind::Constant),
+                ]),
+        );
+        md.canonical()
+    }
+
+    #[test]
+    fn model_exchange_round_trips_with_derivatives_and_initial_unknowns() {
+        let md = with_model_exchange();
+        let xml = md.to_xml().unwrap();
+        let der = md.index_of("der_phi").unwrap();
+        let phi = md.index_of("phi").unwrap();
+        assert!(xml.contains("<ModelExchange modelIdentifier="), "{xml}");
+        assert!(xml.contains(&format!("derivative=\"{phi}\"")), "{xml}");
+        let structure = md.model_structure().unwrap();
+        assert_eq!(structure.derivatives.len(), 1);
+        assert_eq!(structure.derivatives[0].index, der);
+        assert!(md.initial_unknown_indices().contains(&der));
+        assert_eq!(md.state_indices(), vec![phi]);
+        let (parsed, guid) = round_trip(&md);
+        assert_eq!(parsed, md);
+        assert_eq!(Ok(guid), md.guid());
+        assert_ne!(md.guid(), example().guid(), "the interface is part of the GUID");
+    }
+
+    #[test]
+    fn a_derivative_of_nothing_or_of_a_parameter_is_refused() {
+        let mut md = with_model_exchange();
+        let last = md.variables.len() - 1;
+        md.variables[last].derivative_of = Some("nope".into());
+        let e = md.validate().unwrap_err().0;
+        assert!(e.contains("derivative of \"nope\""), "{e}");
+        md.variables[last].derivative_of = Some("phi0".into());
+        let e = md.validate().unwrap_err().0;
+        assert!(e.contains("not a continuous Real state"), "{e}");
     }
 
     fn parse_error(xml: &str) -> String {

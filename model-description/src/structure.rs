@@ -11,11 +11,14 @@ pub struct Unknown {
     pub dependencies: Option<Vec<(usize, DependencyKind)>>,
 }
 
-/// The `ModelStructure` element as written (a co-simulation FMU exposes no derivatives).
+/// The `ModelStructure` element as written.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ModelStructure {
     /// Every output, in `ModelVariables` order.
     pub outputs: Vec<Unknown>,
+    /// Every state derivative (Model Exchange), in `ModelVariables` order: the
+    /// order of the continuous states `x` of `fmi2GetContinuousStates`.
+    pub derivatives: Vec<Unknown>,
     /// Every unknown of Initialization Mode, sorted by index.
     pub initial_unknowns: Vec<Unknown>,
 }
@@ -34,17 +37,40 @@ impl ModelDescription {
         self.indices_where(|v| v.causality == Causality::Output)
     }
 
+    /// 1-based indices of the state derivatives (variables with `derivative`), ascending.
+    pub fn derivative_indices(&self) -> Vec<usize> {
+        self.indices_where(|v| v.derivative_of.is_some())
+    }
+
+    /// The continuous states, by 1-based index, in the order of their derivatives.
+    pub fn state_indices(&self) -> Vec<usize> {
+        self.variables
+            .iter()
+            .filter_map(|v| v.derivative_of.as_deref())
+            .filter_map(|state| self.index_of(state))
+            .collect()
+    }
+
     /// 1-based indices of the initial unknowns, ascending: outputs whose effective
-    /// initial is approx or calculated, and every calculated parameter.
+    /// initial is approx or calculated, every calculated parameter, and (Model
+    /// Exchange) the states and state derivatives whose initial is approx or calculated.
     pub fn initial_unknown_indices(&self) -> Vec<usize> {
-        self.indices_where(|v| match v.causality {
-            Causality::Output => matches!(
+        let states = self.state_indices();
+        let not_exact = |v: &crate::ScalarVariable| {
+            matches!(
                 v.effective_initial(),
                 Some(Initial::Approx | Initial::Calculated)
-            ),
-            Causality::CalculatedParameter => true,
-            _ => false,
-        })
+            )
+        };
+        (1..)
+            .zip(&self.variables)
+            .filter(|(i, v)| match v.causality {
+                Causality::Output => not_exact(v),
+                Causality::CalculatedParameter => true,
+                _ => (v.derivative_of.is_some() || states.contains(i)) && not_exact(v),
+            })
+            .map(|(i, _)| i)
+            .collect()
     }
 
     fn indices_where(&self, keep: impl Fn(&crate::ScalarVariable) -> bool) -> Vec<usize> {
@@ -68,6 +94,11 @@ impl ModelDescription {
             .into_iter()
             .map(|index| self.unknown(index))
             .collect::<Result<_, _>>()?;
+        let derivatives = self
+            .derivative_indices()
+            .into_iter()
+            .map(|index| self.unknown(index))
+            .collect::<Result<_, _>>()?;
         let initial_unknowns = self
             .initial_unknown_indices()
             .into_iter()
@@ -76,7 +107,9 @@ impl ModelDescription {
                 // listed first: an output's list is about communication points, which
                 // says nothing about Initialization Mode. Omitting the attribute there
                 // ("depends on all knowns") is always true; a guess could be false.
-                if self.variables[index - 1].causality == Causality::Output {
+                // The same holds for a derivative's list, which is about continuous time.
+                let v = &self.variables[index - 1];
+                if v.causality == Causality::Output || v.derivative_of.is_some() {
                     Ok(Unknown {
                         index,
                         dependencies: None,
@@ -88,6 +121,7 @@ impl ModelDescription {
             .collect::<Result<_, _>>()?;
         Ok(ModelStructure {
             outputs,
+            derivatives,
             initial_unknowns,
         })
     }

@@ -156,6 +156,9 @@ pub struct ScalarVariable {
     /// depends on directly, with the kind. `None` means "depends on everything" (the
     /// attribute is omitted); `Some(vec![])` means "depends on nothing directly".
     pub dependencies: Option<Vec<(String, DependencyKind)>>,
+    /// For a state derivative (Model Exchange): the name of the continuous state it
+    /// is the derivative of (written as the Real attribute `derivative`, an index).
+    pub derivative_of: Option<String>,
 }
 
 impl ScalarVariable {
@@ -169,6 +172,7 @@ impl ScalarVariable {
             initial: None,
             value,
             dependencies: None,
+            derivative_of: None,
         }
     }
 
@@ -241,6 +245,12 @@ impl ScalarVariable {
     /// Declares the direct dependencies of an output (by variable name).
     pub fn depends_on(mut self, names: &[(&str, DependencyKind)]) -> Self {
         self.dependencies = Some(names.iter().map(|(n, k)| ((*n).to_owned(), *k)).collect());
+        self
+    }
+
+    /// Declares this Real variable the derivative of the continuous state `state` (by name).
+    pub fn derivative_of(mut self, state: &str) -> Self {
+        self.derivative_of = Some(state.to_owned());
         self
     }
 
@@ -420,6 +430,27 @@ pub struct CoSimulation {
     pub provides_directional_derivative: bool,
 }
 
+/// The `ModelExchange` element: identifier and capability flags.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelExchange {
+    /// Name of the binary (the same as co-simulation's when both are in one FMU).
+    pub model_identifier: String,
+    /// `needsExecutionTool`.
+    pub needs_execution_tool: bool,
+    /// `completedIntegratorStepNotNeeded`.
+    pub completed_integrator_step_not_needed: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`.
+    pub can_be_instantiated_only_once_per_process: bool,
+    /// `canNotUseMemoryManagementFunctions`.
+    pub can_not_use_memory_management_functions: bool,
+    /// `canGetAndSetFMUstate`.
+    pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUstate`.
+    pub can_serialize_fmu_state: bool,
+    /// `providesDirectionalDerivative`.
+    pub provides_directional_derivative: bool,
+}
+
 /// `DefaultExperiment`: what an importer runs when the user says nothing.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DefaultExperiment {
@@ -453,6 +484,8 @@ pub struct ModelDescription {
     pub version: String,
     /// `generationTool`.
     pub generation_tool: String,
+    /// The Model Exchange interface, for a model that offers it.
+    pub model_exchange: Option<ModelExchange>,
     /// The co-simulation interface.
     pub co_simulation: CoSimulation,
     /// Units used by the variables.

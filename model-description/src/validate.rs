@@ -214,12 +214,54 @@ fn check_variables(md: &ModelDescription, p: &mut Vec<String>) {
         check_start_presence(v, &who, p);
         check_value(md, v, &who, p);
         check_dependencies(md, v, &who, p);
+        check_derivative(md, v, &who, p);
     }
     let mut duplicated: Vec<_> = names.into_iter().filter(|&(_, n)| n > 1).collect();
     duplicated.sort_unstable();
     for (name, count) in duplicated {
         p.push(format!(
             "the variable name \"{name}\" is used {count} times; names must be unique"
+        ));
+    }
+}
+
+/// A state derivative is a continuous Real, of a continuous Real state, one per state.
+fn check_derivative(md: &ModelDescription, v: &ScalarVariable, who: &str, p: &mut Vec<String>) {
+    let Some(state) = &v.derivative_of else {
+        return;
+    };
+    let continuous_real = |x: &ScalarVariable| {
+        x.base_type() == BaseType::Real && x.variability == Variability::Continuous
+    };
+    if !continuous_real(v) {
+        p.push(format!(
+            "{who} is declared a state derivative but is not a continuous Real"
+        ));
+    }
+    match md.variables.iter().find(|x| &x.name == state) {
+        None => p.push(format!(
+            "{who} is the derivative of \"{state}\", which is not a variable of this model"
+        )),
+        Some(x) if x.name == v.name || !continuous_real(x) || x.derivative_of.is_some() => p.push(
+            format!("{who} is the derivative of \"{state}\", which is not a continuous Real state"),
+        ),
+        Some(_) => {}
+    }
+    let twins = md
+        .variables
+        .iter()
+        .filter(|x| x.derivative_of.as_ref() == Some(state))
+        .count();
+    if twins > 1
+        && md
+            .variables
+            .iter()
+            .find(|x| x.derivative_of.as_ref() == Some(state))
+            .map(|x| &x.name)
+            == Some(&v.name)
+    {
+        p.push(format!(
+            "{twins} variables are declared the derivative of \"{state}\"; a state has one"
         ));
     }
 }
@@ -373,12 +415,15 @@ fn check_dependencies(md: &ModelDescription, v: &ScalarVariable, who: &str, p: &
     let Some(dependencies) = &v.dependencies else {
         return;
     };
-    if !matches!(
-        v.causality,
-        Causality::Output | Causality::CalculatedParameter
-    ) {
+    let derivative = v.derivative_of.is_some();
+    if !derivative
+        && !matches!(
+            v.causality,
+            Causality::Output | Causality::CalculatedParameter
+        )
+    {
         p.push(format!(
-            "{who} has causality=\"{}\" but declares dependencies; only outputs and calculated parameters may",
+            "{who} has causality=\"{}\" but declares dependencies; only outputs, state derivatives and calculated parameters may",
             v.causality.xml_name()
         ));
         return;
@@ -400,9 +445,14 @@ fn check_dependencies(md: &ModelDescription, v: &ScalarVariable, who: &str, p: &
             ));
             continue;
         };
+        let is_state = md
+            .variables
+            .iter()
+            .any(|d| d.derivative_of.as_deref() == Some(known.name.as_str()));
         let legal = match v.causality {
-            Causality::Output => {
+            _ if v.causality == Causality::Output || derivative => {
                 matches!(known.causality, Causality::Input | Causality::Independent)
+                    || is_state
                     || (known.causality == Causality::Local
                         && known.variability == Variability::Continuous)
             }
@@ -412,7 +462,7 @@ fn check_dependencies(md: &ModelDescription, v: &ScalarVariable, who: &str, p: &
             }
         };
         if !legal {
-            let allowed = if v.causality == Causality::Output {
+            let allowed = if v.causality == Causality::Output || derivative {
                 "an input, a continuous local (state) or the independent variable"
             } else {
                 "an input, a variable with initial=\"exact\" or the independent variable"

@@ -8,8 +8,8 @@ use std::io;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, BytesText, Event};
 use quick_xml::Writer;
 
-use crate::structure::Unknown;
-use crate::{DescriptionError, ModelDescription, ScalarVariable, Unit, Value};
+use crate::structure::{ModelStructure, Unknown};
+use crate::{DescriptionError, ModelDescription, ModelExchange, ScalarVariable, Unit, Value};
 
 /// Attributes of one element, in the order they are written.
 type Attributes<'a> = Vec<(&'a str, String)>;
@@ -38,14 +38,8 @@ pub(crate) fn document(
 ) -> Result<String, DescriptionError> {
     let structure = md.structure_of_valid()?;
     let mut xml = Writer::new_with_indent(Vec::new(), b' ', 2);
-    write_all(
-        &mut xml,
-        md,
-        guid,
-        &structure.outputs,
-        &structure.initial_unknowns,
-    )
-    .map_err(|e| DescriptionError(format!("writing modelDescription.xml failed: {e}")))?;
+    write_all(&mut xml, md, guid, &structure)
+        .map_err(|e| DescriptionError(format!("writing modelDescription.xml failed: {e}")))?;
     let mut bytes = xml.into_inner();
     bytes.push(b'\n');
     String::from_utf8(bytes)
@@ -82,8 +76,7 @@ fn write_all<W: io::Write>(
     xml: &mut Writer<W>,
     md: &ModelDescription,
     guid: Option<&str>,
-    outputs: &[Unknown],
-    initial_unknowns: &[Unknown],
+    structure: &ModelStructure,
 ) -> io::Result<()> {
     xml.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
     let mut root: Attributes = vec![
@@ -102,6 +95,9 @@ fn write_all<W: io::Write>(
         ("numberOfEventIndicators", "0".to_owned()),
     ]);
     open(xml, "fmiModelDescription", &root)?;
+    if let Some(me) = &md.model_exchange {
+        write_model_exchange(xml, me)?;
+    }
     write_co_simulation(xml, md)?;
     // The schema requires at least one child in each of these lists, so an empty list
     // is written as no element at all.
@@ -137,14 +133,44 @@ fn write_all<W: io::Write>(
         // of the file from counting.
         let comment = format!(" Index {index} ");
         xml.write_event(Event::Comment(BytesText::new(&comment)))?;
-        write_variable(xml, variable)?;
+        write_variable(xml, md, variable)?;
     }
     close(xml, "ModelVariables")?;
     open(xml, "ModelStructure", &[])?;
-    write_unknowns(xml, "Outputs", outputs)?;
-    write_unknowns(xml, "InitialUnknowns", initial_unknowns)?;
+    write_unknowns(xml, "Outputs", &structure.outputs)?;
+    write_unknowns(xml, "Derivatives", &structure.derivatives)?;
+    write_unknowns(xml, "InitialUnknowns", &structure.initial_unknowns)?;
     close(xml, "ModelStructure")?;
     close(xml, "fmiModelDescription")
+}
+
+fn write_model_exchange<W: io::Write>(xml: &mut Writer<W>, me: &ModelExchange) -> io::Result<()> {
+    let attributes = vec![
+        ("modelIdentifier", me.model_identifier.clone()),
+        ("needsExecutionTool", boolean(me.needs_execution_tool)),
+        (
+            "completedIntegratorStepNotNeeded",
+            boolean(me.completed_integrator_step_not_needed),
+        ),
+        (
+            "canBeInstantiatedOnlyOncePerProcess",
+            boolean(me.can_be_instantiated_only_once_per_process),
+        ),
+        (
+            "canNotUseMemoryManagementFunctions",
+            boolean(me.can_not_use_memory_management_functions),
+        ),
+        (
+            "canGetAndSetFMUstate",
+            boolean(me.can_get_and_set_fmu_state),
+        ),
+        ("canSerializeFMUstate", boolean(me.can_serialize_fmu_state)),
+        (
+            "providesDirectionalDerivative",
+            boolean(me.provides_directional_derivative),
+        ),
+    ];
+    element(xml, "ModelExchange", &attributes)
 }
 
 fn write_co_simulation<W: io::Write>(xml: &mut Writer<W>, md: &ModelDescription) -> io::Result<()> {
@@ -223,7 +249,11 @@ fn push_factor_offset(attributes: &mut Attributes, factor: f64, offset: f64) {
     }
 }
 
-fn write_variable<W: io::Write>(xml: &mut Writer<W>, v: &ScalarVariable) -> io::Result<()> {
+fn write_variable<W: io::Write>(
+    xml: &mut Writer<W>,
+    md: &ModelDescription,
+    v: &ScalarVariable,
+) -> io::Result<()> {
     let mut attributes = vec![
         ("name", v.name.clone()),
         ("valueReference", v.value_reference.to_string()),
@@ -253,6 +283,8 @@ fn write_variable<W: io::Write>(xml: &mut Writer<W>, v: &ScalarVariable) -> io::
             push_some(&mut typed, "displayUnit", display_unit.clone());
             push_some(&mut typed, "min", min.map(real));
             push_some(&mut typed, "max", max.map(real));
+            let state = v.derivative_of.as_deref().and_then(|s| md.index_of(s));
+            push_some(&mut typed, "derivative", state.map(|i| i.to_string()));
         }
         Value::Integer { start, min, max } => {
             push_some(&mut typed, "start", start.map(|x| x.to_string()));

@@ -96,6 +96,7 @@ pub fn description() -> ModelDescription {
         author: "riderless".into(),
         version: env!("CARGO_PKG_VERSION").into(),
         generation_tool: concat!("riderless ", env!("CARGO_PKG_VERSION")).into(),
+        model_exchange: None,
         co_simulation: fmi2::co_simulation("BicycleLPV"),
         unit_definitions: units::definitions(&[
             units::N_M,

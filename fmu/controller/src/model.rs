@@ -156,6 +156,9 @@ pub fn description() -> ModelDescription {
         author: "riderless".into(),
         version: env!("CARGO_PKG_VERSION").into(),
         generation_tool: concat!("riderless ", env!("CARGO_PKG_VERSION")).into(),
+        // Co-simulation only: the controller is sampled, its output changes at sample
+        // instants only, which Model Exchange could express only as time events.
+        model_exchange: None,
         co_simulation: fmi2::co_simulation("LPVController"),
         unit_definitions: units::definitions(&[
             units::RAD,
