@@ -714,7 +714,11 @@ mod tests {
         let (parsed, guid) = round_trip(&md);
         assert_eq!(parsed, md);
         assert_eq!(Ok(guid), md.guid());
-        assert_ne!(md.guid(), example().guid(), "the interface is part of the GUID");
+        assert_ne!(
+            md.guid(),
+            example().guid(),
+            "the interface is part of the GUID"
+        );
     }
 
     #[test]

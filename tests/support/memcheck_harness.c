@@ -303,8 +303,8 @@ int main(int argc, char **argv) {
             printf("memcheck_harness: %s: %ld life cycles, %ld log messages\n", identifier, iterations,
                    log_messages - before);
         }
-        /* The library stays loaded: Rust's runtime keeps thread-local destructors
-         * registered in it, and unloading it is not part of an importer's contract. */
+        /* The library stays loaded for all the life cycles: reload_harness.c is the
+         * importer that loads and unloads it around each instance. */
         free(guid);
         free(identifier);
     }

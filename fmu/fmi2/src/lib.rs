@@ -33,7 +33,7 @@ pub use abi::Fmi2Status;
 pub use error::LayerError;
 pub use instance::{Instance, InstantiateArgs};
 pub use logging::{log_categories, Category, Logger};
-pub use model::{co_simulation, Model, ModelError, ModelInfo};
+pub use model::{co_simulation, InfoRef, Model, ModelError, ModelInfo, SharedInfo};
 pub use saved::FmuStateHandle;
 pub use state::{Function, State};
 pub use values::Values;

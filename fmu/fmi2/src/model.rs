@@ -4,6 +4,7 @@ use crate::error::LayerError;
 use crate::logging::Logger;
 use crate::values::{Table, Values};
 use model_description::{CoSimulation, ModelDescription};
+use std::sync::{Arc, Mutex, PoisonError};
 
 /// The `CoSimulation` element of every model on this layer: its capability flags
 /// are facts about the layer (what `Instance` and `ffi` implement), stated once.
@@ -42,7 +43,7 @@ impl ModelError {
     }
 }
 
-/// Everything the layer derives once per process from a model's description.
+/// Everything the layer derives from a model's description, shared by its live instances.
 #[derive(Debug)]
 pub struct ModelInfo {
     /// The validated description.
@@ -71,8 +72,9 @@ impl ModelInfo {
 /// The layer owns the variable values ([`Values`], indexed by value reference)
 /// and does all FMI bookkeeping; the model only computes.
 pub trait Model: Sized + Send + 'static {
-    /// The process-wide description of the model, built once (see [`model_info!`](crate::model_info)).
-    fn info() -> &'static Result<ModelInfo, LayerError>;
+    /// The model's description, shared by its live instances and freed with the
+    /// last of them (see [`model_info!`](crate::model_info) and [`SharedInfo`]).
+    fn info() -> Result<InfoRef, LayerError>;
 
     /// A model at its start values, at instantiation and after `fmi2Reset`.
     fn new(values: &Values) -> Self;
@@ -111,15 +113,131 @@ pub trait Model: Sized + Send + 'static {
     fn restore_state(&mut self, bytes: &[u8], values: &Values) -> Option<()>;
 }
 
-/// Implements [`Model::info`]: builds the [`ModelInfo`] from `$description` once per process.
+/// The [`ModelInfo`] of one model, shared by its live instances.
+///
+/// Built by the first instance and freed by the last: an importer that loads the
+/// library, instantiates, frees and unloads it (fmpy's `simulate_fmu`, on every
+/// call) leaves nothing behind, where a description built once into a
+/// process-wide cell would be lost on every `dlclose`. (A [`std::sync::Weak`]
+/// in the cell would not do: it keeps the `Arc`'s allocation.) The price is that
+/// a load whose instances never overlap builds the description for each of them.
+#[derive(Debug)]
+pub struct SharedInfo(Mutex<Option<Arc<ModelInfo>>>);
+
+impl SharedInfo {
+    /// Nothing built yet (usable in a `static`: allocates nothing).
+    pub const fn new() -> SharedInfo {
+        SharedInfo(Mutex::new(None))
+    }
+
+    /// The live instances' [`ModelInfo`], or a new one built from `description()`
+    /// if there is none.
+    pub fn get(
+        &'static self,
+        description: impl FnOnce() -> ModelDescription,
+    ) -> Result<InfoRef, LayerError> {
+        let mut slot = self.lock();
+        let info = match &*slot {
+            Some(info) => Arc::clone(info),
+            None => {
+                let info = Arc::new(ModelInfo::new(description())?);
+                *slot = Some(Arc::clone(&info));
+                info
+            }
+        };
+        Ok(InfoRef { info, home: self })
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Option<Arc<ModelInfo>>> {
+        // A panic while building leaves the slot as it was: the lock is still good.
+        self.0.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Whether a [`ModelInfo`] is built (for tests).
+    pub fn is_built(&self) -> bool {
+        self.lock().is_some()
+    }
+}
+
+impl Default for SharedInfo {
+    fn default() -> Self {
+        SharedInfo::new()
+    }
+}
+
+/// One holder's share of a [`SharedInfo`]; the last one dropped frees the [`ModelInfo`].
+#[derive(Debug)]
+pub struct InfoRef {
+    info: Arc<ModelInfo>,
+    home: &'static SharedInfo,
+}
+
+impl std::ops::Deref for InfoRef {
+    type Target = ModelInfo;
+    fn deref(&self) -> &ModelInfo {
+        &self.info
+    }
+}
+
+impl Drop for InfoRef {
+    fn drop(&mut self) {
+        let mut slot = self.home.lock();
+        // Under the lock no other holder can appear: the slot's and this one are
+        // the last two references when the count is 2.
+        if Arc::strong_count(&self.info) == 2 {
+            *slot = None;
+        }
+    }
+}
+
+/// Implements [`Model::info`]: the [`ModelInfo`] built from `$description`,
+/// shared by the live instances ([`SharedInfo`]).
 #[macro_export]
 macro_rules! model_info {
     ($description:expr) => {
-        fn info() -> &'static ::std::result::Result<$crate::ModelInfo, $crate::LayerError> {
-            static INFO: ::std::sync::OnceLock<
-                ::std::result::Result<$crate::ModelInfo, $crate::LayerError>,
-            > = ::std::sync::OnceLock::new();
-            INFO.get_or_init(|| $crate::ModelInfo::new($description))
+        fn info() -> ::std::result::Result<$crate::model::InfoRef, $crate::LayerError> {
+            static INFO: $crate::model::SharedInfo = $crate::model::SharedInfo::new();
+            INFO.get(|| $description)
         }
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shared_info_lives_as_long_as_its_last_holder() {
+        static SHARED: SharedInfo = SharedInfo::new();
+        let mut builds = 0;
+        let mut build = || {
+            builds += 1;
+            crate::testing::description("Shared")
+        };
+        let a = SHARED.get(&mut build).unwrap();
+        let b = SHARED.get(&mut build).unwrap();
+        assert!(
+            Arc::ptr_eq(&a.info, &b.info),
+            "live holders share one description"
+        );
+        drop(a);
+        assert!(SHARED.is_built(), "still held by b");
+        drop(b);
+        assert!(!SHARED.is_built(), "freed with the last holder");
+        let _c = SHARED.get(&mut build).unwrap();
+        assert_eq!(builds, 2, "built again for the next holder");
+    }
+
+    #[test]
+    fn an_invalid_description_is_an_error_every_time() {
+        static SHARED: SharedInfo = SharedInfo::new();
+        let broken = || {
+            let mut d = crate::testing::description("Broken");
+            d.variables.clear();
+            d
+        };
+        assert!(SHARED.get(broken).is_err());
+        assert!(SHARED.get(broken).is_err());
+        assert!(!SHARED.is_built());
+    }
 }

@@ -27,6 +27,7 @@ pub(crate) fn description(identifier: &str) -> ModelDescription {
         author: String::new(),
         version: "0".into(),
         generation_tool: "tests".into(),
+        model_exchange: None,
         co_simulation: crate::co_simulation(identifier),
         unit_definitions: vec![],
         log_categories: crate::log_categories(),
@@ -123,10 +124,7 @@ pub(crate) fn callbacks() -> Fmi2CallbackFunctions {
 
 /// A fresh instance of `M` with the right GUID.
 pub(crate) fn instance<M: Model>() -> Box<Instance<M>> {
-    let guid = M::info()
-        .as_ref()
-        .map(|i| i.guid.clone())
-        .unwrap_or_default();
+    let guid = M::info().map(|i| i.guid.clone()).unwrap_or_default();
     let args = InstantiateArgs {
         instance_name: Some("test"),
         fmu_type: crate::abi::FMI2_CO_SIMULATION,

@@ -6,10 +6,10 @@
 use bicycle::Bicycle;
 use fmi2::abi::{Fmi2CallbackFunctions, FMI2_CO_SIMULATION};
 use fmi2::snapshot::Snapshot;
-use fmi2::{Fmi2Status, FmuStateHandle, Instance, InstantiateArgs, Model, ModelInfo, State};
+use fmi2::{Fmi2Status, FmuStateHandle, InfoRef, Instance, InstantiateArgs, Model, State};
 
-/// BicycleLPV's process-wide description (GUID and value-reference table).
-pub fn info() -> &'static ModelInfo {
+/// BicycleLPV's description (GUID and value-reference table), shared with its live instances.
+pub fn info() -> InfoRef {
     match Bicycle::info() {
         Ok(info) => info,
         Err(why) => panic!("BicycleLPV's description is invalid: {why}"),
@@ -26,10 +26,11 @@ pub fn instance() -> Box<Instance<Bicycle>> {
         step_finished: None,
         component_environment: std::ptr::null_mut(),
     };
+    let info = info();
     let args = InstantiateArgs {
         instance_name: Some("fuzz"),
         fmu_type: FMI2_CO_SIMULATION,
-        guid: Some(&info().guid),
+        guid: Some(&info.guid),
         resource_location: None,
         callbacks: Some(callbacks),
         logging_on: false,
@@ -77,7 +78,8 @@ pub fn free(instance: &mut Instance<Bicycle>, handle: FmuStateHandle) {
 /// format version, BicycleLPV's GUID, length, payload, FNV-1a checksum. Lets
 /// the fuzzer reach the payload parser, which a random checksum would hide.
 pub fn envelope(payload: &[u8]) -> Vec<u8> {
-    let guid = info().guid.as_bytes();
+    let info = info();
+    let guid = info.guid.as_bytes();
     let mut out = Vec::with_capacity(payload.len() + guid.len() + 40);
     out.extend(b"RDLSFMU\0");
     out.extend(fmi2::snapshot::FORMAT_VERSION.to_le_bytes());

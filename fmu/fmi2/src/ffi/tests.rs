@@ -54,7 +54,7 @@ const OK: Fmi2Status = Fmi2Status::Ok;
 const ERROR: Fmi2Status = Fmi2Status::Error;
 
 fn instantiate() -> Fmi2Component {
-    let guid = CString::new(Integrator::info().as_ref().unwrap().guid.as_str()).unwrap();
+    let guid = CString::new(Integrator::info().unwrap().guid.as_str()).unwrap();
     let callbacks = testing::callbacks();
     // SAFETY: NUL-terminated strings and a callbacks struct, alive for the call.
     let c = unsafe {

@@ -10,7 +10,7 @@ use crate::abi::{
     FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED,
 };
 use crate::logging::Logger;
-use crate::model::{Model, ModelInfo};
+use crate::model::{InfoRef, Model};
 use crate::saved::SavedStates;
 use crate::state::{Function, State};
 use crate::uri::file_uri_to_path;
@@ -61,7 +61,8 @@ pub struct InstantiateArgs<'a> {
 /// A live instance of model `M`.
 pub struct Instance<M: Model> {
     pub(crate) magic: u64,
-    pub(crate) info: &'static ModelInfo,
+    /// Shared with the model's other live instances; freed with the last one.
+    pub(crate) info: InfoRef,
     pub(crate) log: Logger,
     pub(crate) state: State,
     time: f64,
@@ -165,7 +166,7 @@ impl<M: Model> Instance<M> {
     /// An instance with this binary's GUID and no logger (messages are dropped):
     /// for a model's own tests and benchmarks, which drive it without an importer.
     pub fn standalone(instance_name: &str) -> Option<Box<Self>> {
-        let guid = M::info().as_ref().ok()?.guid.clone();
+        let guid = M::info().ok()?.guid.clone();
         Self::instantiate(InstantiateArgs {
             instance_name: Some(instance_name),
             fmu_type: crate::abi::FMI2_CO_SIMULATION,

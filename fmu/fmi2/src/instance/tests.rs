@@ -19,9 +19,9 @@ fn y(i: &Instance<Integrator>) -> f64 {
 
 #[test]
 fn instantiate_refuses_bad_arguments() {
-    // The process-wide description lives for the process: no need to leak a copy.
-    let g: &'static str = &Integrator::info().as_ref().unwrap().guid;
-    let args = |name, kind, g: &'static str, cb| InstantiateArgs {
+    let info = Integrator::info().unwrap();
+    let g = info.guid.as_str();
+    let args = |name, kind, g, cb| InstantiateArgs {
         instance_name: name,
         fmu_type: kind,
         guid: Some(g),
