@@ -50,6 +50,17 @@ pub const RAD_PER_S: CatalogUnit = CatalogUnit {
     display: Some(("deg/s", DEG_PER_RAD)),
 };
 
+/// Angular acceleration (the derivative of a rate).
+pub const RAD_PER_S2: CatalogUnit = CatalogUnit {
+    name: "rad/s2",
+    base_unit: BaseUnit {
+        rad: 1,
+        s: -2,
+        ..BaseUnit::ONE
+    },
+    display: Some(("deg/s2", DEG_PER_RAD)),
+};
+
 /// Speed.
 pub const M_PER_S: CatalogUnit = CatalogUnit {
     name: "m/s",

@@ -97,7 +97,7 @@ fn closed_loop(dist: &Path, plant: &Built, controller: &Built) -> Result<PathBuf
     let parameters = [
         ssp::Parameter {
             component: "bicycle",
-            variable: "phi",
+            variable: "phi_0",
             value: (-2.25f64).to_radians(),
         },
         ssp::Parameter {

@@ -9,15 +9,20 @@ from __future__ import annotations
 import pytest
 
 ANY = object()  # the contract leaves this attribute free
-# name -> (causality, variability, initial, start, unit, displayUnit), from the interface contract
+# name -> (causality, variability, initial, start, unit, displayUnit), from the interface contract;
+# start None: the variable has none (initial="calculated").
 CONTRACT_VARIABLES = {
     "T_delta": ("input", "continuous", None, 0.0, "N.m", ANY),
     "T_phi": ("input", "continuous", None, 0.0, "N.m", ANY),
     "v": ("input", "continuous", None, 2.0, "m/s", ANY),
-    "phi": ("output", "continuous", "exact", 0.0, "rad", "deg"),
-    "delta": ("output", "continuous", "exact", 0.0, "rad", "deg"),
-    "phi_dot": ("output", "continuous", "exact", 0.0, "rad/s", ANY),
-    "delta_dot": ("output", "continuous", "exact", 0.0, "rad/s", ANY),
+    "phi": ("output", "continuous", "calculated", None, "rad", "deg"),
+    "delta": ("output", "continuous", "calculated", None, "rad", "deg"),
+    "phi_dot": ("output", "continuous", "calculated", None, "rad/s", "deg/s"),
+    "delta_dot": ("output", "continuous", "calculated", None, "rad/s", "deg/s"),
+    "phi_0": ("parameter", "fixed", "exact", 0.0, "rad", "deg"),
+    "delta_0": ("parameter", "fixed", "exact", 0.0, "rad", "deg"),
+    "phi_dot_0": ("parameter", "fixed", "exact", 0.0, "rad/s", "deg/s"),
+    "delta_dot_0": ("parameter", "fixed", "exact", 0.0, "rad/s", "deg/s"),
 }
 
 
@@ -39,7 +44,10 @@ def test_variable_matches_contract(scalar_variables, name):
     assert attributes.get("causality") == causality
     assert attributes.get("variability", "continuous") == variability
     assert attributes.get("initial") == initial  # inputs must have no initial attribute at all
-    assert "start" in real and float(real["start"]) == start
+    if start is None:
+        assert "start" not in real
+    else:
+        assert "start" in real and float(real["start"]) == start
     assert real.get("unit") == unit
     if display_unit is not ANY:
         assert real.get("displayUnit") == display_unit
@@ -54,14 +62,17 @@ def test_default_experiment_and_log_categories(model_description):
     # fmpy keeps the attributes as the XML strings.
     assert [float(experiment.startTime), float(experiment.stopTime), float(experiment.stepSize)] == [0.0, 5.0, 0.01]
     categories = {c.name for c in model_description.logCategories}
-    assert categories == {"logStatusWarning", "logStatusError", "logStatusFatal", "logEvents", "logCalls"}
+    assert categories == {"logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logEvents", "logCalls"}
 
 
 def test_outputs_are_listed_in_model_structure(model_description):
     outputs = {o.variable.name for o in model_description.outputs}
     assert outputs == {"phi", "delta", "phi_dot", "delta_dot"}
-    # initial="exact" outputs are not InitialUnknowns (FMI 2.0 section 2.2.8).
-    assert [u.variable.name for u in model_description.initialUnknowns] == []
+    # initial="calculated" outputs are InitialUnknowns (FMI 2.0 section 2.2.8), with their
+    # dependencies omitted: "depends on all knowns", true of phi on phi_0 and the rest.
+    unknowns = model_description.initialUnknowns
+    assert [u.variable.name for u in unknowns][:4] == ["phi", "delta", "phi_dot", "delta_dot"]
+    assert all(u.dependencies is None for u in unknowns[:4])
 
 
 def test_no_output_depends_directly_on_an_input(bicycle_fmu):

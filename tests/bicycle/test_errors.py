@@ -14,7 +14,7 @@ from ctypes import byref, c_double, c_int, c_size_t, c_void_p
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CoSimulation, fmi2False
+from fmpy.fmi2 import FMU2Slave, fmi2CoSimulation, fmi2False
 
 from riderless.fmu_log import FmuLog
 from support.driver import refused_instantiation, run_fresh, unique_instance_name
@@ -109,14 +109,8 @@ def test_missing_instance_name_is_refused(unzipdir, model_description, instance_
     assert_logged(new_records(since), "fmi2Instantiate")
 
 
-def test_model_exchange_is_refused(unzipdir, model_description):
-    records = refused_instantiation(
-        FMU2Model, unzipdir, model_description, model_description.guid, unique_instance_name("model-exchange")
-    )
-    assert_logged(records, "fmi2Instantiate")
-
-
-# Model Exchange functions exist (conformance test) and refuse to work on a co-simulation instance.
+# Model Exchange functions refuse to work on a co-simulation instance (the same FMU
+# instantiated for fmi2ModelExchange runs them: test_model_exchange.py).
 MODEL_EXCHANGE_CALLS = {
     "fmi2SetTime": ([c_double], [0.0]),
     "fmi2EnterEventMode": ([], []),

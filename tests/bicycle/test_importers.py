@@ -52,7 +52,7 @@ def run_libcosim(fmu_path, vr) -> np.ndarray:
     assert execution.add_observer(observer=observer)
     override = CosimManipulator.create_override()
     assert execution.add_manipulator(manipulator=override)
-    assert execution.real_initial_value(index, vr["phi"], START_PHI)
+    assert execution.real_initial_value(index, vr["phi_0"], START_PHI)  # the initial state is a parameter
 
     states = []
     for seg in SEGMENTS:
@@ -72,7 +72,7 @@ def run_ecos(fmu_path) -> np.ndarray:
     EcosLib.set_log_level("warn")
     structure = EcosSimulationStructure()
     structure.add_model("bicycle", str(fmu_path))  # raises on failure
-    structure.add_parameter_set("initial", {"bicycle::phi": START_PHI})
+    structure.add_parameter_set("initial", {"bicycle::phi_0": START_PHI})
 
     states = []
     with EcosSimulation(structure=structure, step_size=H) as sim:

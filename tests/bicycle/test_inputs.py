@@ -58,7 +58,7 @@ def run_with_inputs(fmu_path):
         start_time=0.0,
         stop_time=STOP_TIME,
         output_interval=0.01,
-        start_values={"phi": math.radians(1.0)},
+        start_values={"phi_0": math.radians(1.0)},
         input=input_table(),
         output=[*STATE_NAMES, "v", "T_phi", "T_delta"],
     )

@@ -42,8 +42,8 @@ def assert_falls_over(states, segments, x0):
     assert abs(crossing - expected) < 1e-6
 
 
-def test_initial_state_is_set_through_the_outputs(new_bicycle):
-    bike = new_bicycle().initialize(phi=math.radians(1.0), v=FROZEN_SPEED)
+def test_initial_state_is_set_through_the_parameters(new_bicycle):
+    bike = new_bicycle().initialize(phi_0=math.radians(1.0), v=FROZEN_SPEED)
     assert np.array_equal(bike.state(), initial_state(phi_deg=1.0))
     assert bike.inputs() == {"T_delta": 0.0, "T_phi": 0.0, "v": FROZEN_SPEED}
 

@@ -109,9 +109,17 @@ def test_instantiate_refuses_a_wrong_guid_a_model_exchange_request_and_no_name(f
     assert component is None
     assert any("fmuGUID '{not-this-one}' does not match" in m for m in errors_of(name)), errors_of(name)
     name = unique_instance_name("bad-instantiate")
-    _, component = instantiate(fmu, name.encode(), kind=0)
+    lib, component = instantiate(fmu, name.encode(), kind=0)
+    if fmu.model_description.modelExchange is None:  # LPVController: co-simulation only
+        assert component is None
+        assert any("Co-Simulation only, not fmi2ModelExchange" in m for m in errors_of(name)), errors_of(name)
+    else:
+        assert component is not None
+        free(lib, component)
+    name = unique_instance_name("bad-instantiate")
+    _, component = instantiate(fmu, name.encode(), kind=7)
     assert component is None
-    assert any("fmi2ModelExchange" in m for m in errors_of(name)), errors_of(name)
+    assert any("unknown fmuType 7" in m for m in errors_of(name)), errors_of(name)
     for no_name in (None, b""):
         before = len(FmuLog.records)
         _, component = instantiate(fmu, no_name)
@@ -150,3 +158,16 @@ def test_null_callbacks_give_null_and_a_null_logger_still_runs(fmu):
         status = f(component, *args)
         assert status == (ERROR if args[:1] == (5.0,) else 0), function
     free(lib, component)
+
+
+@pytest.mark.parametrize("value", [-0.5, 10.5, 1e200])
+def test_a_speed_outside_the_declared_range_is_refused_at_the_set(new_instance, fmu, value):
+    # Both FMUs declare v in [0, 10] m/s (the model linearizes forward riding): the set
+    # itself is refused, naming the range, instead of the step failing later.
+    unit = new_instance(fmu)
+    variable = next(v for v in unit.model_description.modelVariables if v.name == "v")
+    assert (float(variable.min), float(variable.max)) == (0.0, 10.0)
+    refused_without_change(unit, lambda: set_real(unit, unit.vr["v"], value), "fmi2SetReal", "'v'", "[0, 10]")
+    unit.initialize()
+    refused_without_change(unit, lambda: set_real(unit, unit.vr["v"], value), "fmi2SetReal", "'v'", "[0, 10]")
+    assert set_real(unit, unit.vr["v"], 10.0) == 0

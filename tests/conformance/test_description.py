@@ -49,7 +49,19 @@ def test_co_simulation_capabilities(fmu):
     model_description = fmu.model_description
     cs = model_description.coSimulation
     assert model_description.fmiVersion == "2.0"
-    assert model_description.modelExchange is None
+    # BicycleLPV offers Model Exchange in the same file; LPVController is sampled,
+    # so co-simulation only.
+    me = model_description.modelExchange
+    if fmu.name == "BicycleLPV":
+        assert me is not None and me.modelIdentifier == cs.modelIdentifier
+        assert me.canGetAndSetFMUstate and me.canSerializeFMUstate and me.canNotUseMemoryManagementFunctions
+        assert [u.variable.name for u in model_description.derivatives] == [
+            "der(phi)", "der(delta)", "der(phi_dot)", "der(delta_dot)"]
+        assert [u.variable.derivative.name for u in model_description.derivatives] == [
+            "phi", "delta", "phi_dot", "delta_dot"]
+        assert model_description.numberOfEventIndicators == 0
+    else:
+        assert me is None
     assert cs.canHandleVariableCommunicationStepSize
     assert cs.canGetAndSetFMUstate
     assert cs.canSerializeFMUstate

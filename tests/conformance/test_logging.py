@@ -10,13 +10,13 @@ output read after it.
 from __future__ import annotations
 
 import math
-from ctypes import c_char_p, c_int, c_size_t, c_void_p
+from ctypes import byref, c_char_p, c_int, c_size_t, c_void_p
 
 import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from support.capi import ERROR, OK, raw, refused_without_change
+from support.capi import DISCARD, ERROR, OK, raw, refused_without_change
 from support.driver import refused_instantiation, unique_instance_name
 
 START = dict(phi=math.radians(1.0))
@@ -100,3 +100,16 @@ def test_percent_signs_in_a_message_are_not_a_format(fmu):
     )
     messages = [r.message for r in records]
     assert any(percent_guid in m for m in messages), messages
+
+
+def test_a_discarded_status_query_logs_under_log_status_discard(new_instance, fmu):
+    # fmi2GetStatus(fmi2DoStepStatus) is not available (steps are synchronous): the call
+    # returns fmi2Discard, and the one line it logs carries that status and category.
+    unit = new_instance(fmu).initialize(**START)
+    unit.step(H)
+    before = len(unit.log())
+    status = c_int(OK)
+    assert raw(unit, "fmi2GetStatus", [c_int, c_void_p], 0, byref(status)) == DISCARD
+    [record] = unit.log()[before:]
+    assert (record.status, record.category) == (DISCARD, "logStatusDiscard"), record
+    assert "fmi2GetStatus" in record.message

@@ -166,9 +166,9 @@ def bring_to(bike, state: str) -> None:
         bike.fmu.terminate()
         bike.initialized = False
         return
-    # A finite but absurd speed overflows A(v): the model's step fails -> error state.
-    bike.set(v=1e200)
-    assert raw(bike, "fmi2DoStep", [c_double, c_double, c_int], 0.0, 0.01, 1) == ERROR
+    # A finite but absurd step overflows A(v) h: the model's step fails -> error state.
+    # (An absurd speed no longer gets that far: fmi2SetReal refuses it, v being ranged.)
+    assert raw(bike, "fmi2DoStep", [c_double, c_double, c_int], 0.0, 1e300, 1) == ERROR
     bike.initialized = False
 
 

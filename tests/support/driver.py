@@ -70,11 +70,18 @@ class Instance:
     def get(self, *names: str) -> np.ndarray:
         return np.array(self.fmu.getReal([self.vr[n] for n in names]))
 
+    def initial_state_parameter(self, name: str) -> str:
+        """`name + "_0"` if this FMU declares that parameter, else `name`."""
+        return f"{name}_0" if f"{name}_0" in self.vr else name
+
     # life cycle
     def initialize(self, start_time: float = 0.0, **start_values: float):
+        """Start values set before initialization; a state's (`phi=`) goes to the
+        parameter that sets it where the FMU has one (BicycleLPV's `phi_0`, ...):
+        its states are outputs calculated from those parameters."""
         self.fmu.setupExperiment(startTime=start_time)
         if start_values:
-            self.set(**start_values)
+            self.set(**{self.initial_state_parameter(n): x for n, x in start_values.items()})
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
         self.time = start_time

@@ -15,9 +15,9 @@ How each importer runs an SSP (the APIs of the pinned versions):
   archive, a folder or a .ssd), then `step()`; observed through a last-value
   observer. Fixed-step Jacobi master; its initialization passes values along the
   connections, so the first step sees the initialized outputs. It applies the
-  SSD's parameter set only to inputs and parameters: for bicycle.phi, an output,
-  it logs "SSP parameter set initial: Non-input causality for variable
-  bicycle:phi" and leaves it at its start value.
+  SSD's parameter set only to inputs and parameters (for an output it logs
+  "Non-input causality"), which is why the initial state is the plant's
+  parameter bicycle.phi_0, not its output phi.
 - ecospy 0.7.2: `EcosSimulation(step_size=h, ssp_path=path)`, then
   `init(parameter_set="initial")` applies the SSD's inline set of that name;
   `step()`, `get_real("component::variable")`. Fixed-step Jacobi master whose
@@ -94,7 +94,7 @@ class SystemStructure:
         v_plant, v_controller = self.parameters[PLANT]["v"], self.parameters[CONTROLLER]["v"]
         if v_plant != v_controller:
             raise ValueError(f"the SSD gives the bicycle v = {v_plant} but the controller v = {v_controller}")
-        phi0_deg = math.degrees(self.parameters[PLANT]["phi"])
+        phi0_deg = math.degrees(self.parameters[PLANT]["phi_0"])
         return Scenario(
             name="SSP",
             description=f"BicycleClosedLoop.ssp: v = {v_plant} m/s, phi(0) = {phi0_deg:.4g} deg",
@@ -160,8 +160,8 @@ def run_fmpy(ssp: Path, scenario: Scenario, parameter_set=None) -> SspRun:
 # --------------------------------------------------------------------------- libcosim
 
 
-def run_libcosim(ssp: Path, scenario: Scenario, initial_phi: float | None = None) -> SspRun:
-    """libcosim's run of the SSP; `initial_phi` also sets bicycle.phi through real_initial_value."""
+def run_libcosim(ssp: Path, scenario: Scenario) -> SspRun:
+    """libcosim's run of the SSP, with the SSD's parameter set as libcosim applies it."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -176,9 +176,6 @@ def run_libcosim(ssp: Path, scenario: Scenario, initial_phi: float | None = None
         name: {v.name.decode(): v.reference for v in execution.slave_variables(i)} for name, i in index.items()
     }
     notes = []
-    if initial_phi is not None:
-        assert execution.real_initial_value(index[PLANT], refs[PLANT]["phi"], initial_phi)
-        notes.append(f"bicycle.phi = {initial_phi} set through real_initial_value (the SSD's value is not applied)")
     plant, state_refs, torque_ref = index[PLANT], [refs[PLANT][n_] for n_ in STATE_NAMES], refs[PLANT]["T_delta"]
 
     x, T_delta = [], []
@@ -190,7 +187,7 @@ def run_libcosim(ssp: Path, scenario: Scenario, initial_phi: float | None = None
     assert status.error_code == 0, status
     notes.append(f"libcosim stopped at {status.current_time} ns")
     # The observer sees the plant's T_delta as set before each step: the one held over it.
-    x0 = [initial_phi or 0.0, 0.0, 0.0, 0.0]
+    x0 = [scenario.phi0, 0.0, 0.0, 0.0]
     time = SAMPLE_PERIOD * np.arange(n + 1)
     return SspRun("libcosim", time, np.vstack([x0, x]), np.array([*T_delta, np.nan]), tuple(notes))
 

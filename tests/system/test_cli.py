@@ -78,7 +78,7 @@ def fmpy_simulate(fmu: Path, out: Path, **start_values: str) -> list[dict[str, s
 
 
 def test_fmpy_simulate_runs_the_plant_from_a_start_value(tmp_path):
-    rows = fmpy_simulate(built(DIST / "BicycleLPV.fmu"), tmp_path / "bicycle.csv", phi="0.01", v="3")
+    rows = fmpy_simulate(built(DIST / "BicycleLPV.fmu"), tmp_path / "bicycle.csv", phi_0="0.01", v="3")
     # 1 s at the default 0.01 s step; the open-loop weave at 3 m/s grows from 0.01 rad.
     assert len(rows) == 101
     assert float(rows[0]["phi"]) == 0.01 and abs(float(rows[-1]["phi"])) > 0.01

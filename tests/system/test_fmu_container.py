@@ -1,7 +1,9 @@
 """fmu-manipulation-toolbox's container: both FMUs combined into one FMU
 (`fmucontainer`), run by fmpy, equal the Jacobi master.
 
-The container exposes T_phi and v as its inputs and wires the loop inside; its
+The container exposes T_phi and v as its inputs and wires the loop inside; with
+`-auto-parameter` it exposes the plant's initial state as `bicyclelpv.phi_0` ...,
+set here to start test C from a roll angle of 1.5 deg. Its
 internal master is Jacobi (every embedded FMU reads the others' outputs of the
 previous point), so it is compared with riderless.master's Jacobi run, to 1e-12:
 the same FMU binaries compute the same floating-point operations.
@@ -9,6 +11,7 @@ the same FMU binaries compute the same floating-point operations.
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import subprocess
 import sys
@@ -36,8 +39,9 @@ def test_the_container_of_both_fmus_equals_the_jacobi_master(tmp_path, closed_lo
     for fmu in (BICYCLE_FMU, CONTROLLER_FMU):
         shutil.copy(built(fmu), tmp_path)
     (tmp_path / "loop.csv").write_text(DESCRIPTION)
-    scenario = scenarios.C
-    run = subprocess.run([str(FMUCONTAINER), "-container", f"loop.csv:{scenario.h}", "-fmu-directory", str(tmp_path)],
+    scenario = dataclasses.replace(scenarios.C, phi0_deg=1.5)
+    run = subprocess.run([str(FMUCONTAINER), "-container", f"loop.csv:{scenario.h}", "-fmu-directory", str(tmp_path),
+                          "-auto-parameter"],
                          capture_output=True, text=True, timeout=300)
     container = tmp_path / "loop.fmu"
     assert run.returncode == 0 and container.is_file(), run.stdout + run.stderr
@@ -48,10 +52,12 @@ def test_the_container_of_both_fmus_equals_the_jacobi_master(tmp_path, closed_lo
     signals["time"], signals["v"] = t, [scenario.v(x) for x in t]
     signals["T_phi"] = [scenario.T_phi(x) for x in t]
     result = fmpy.simulate_fmu(str(container), stop_time=scenario.duration, step_size=scenario.h,
-                               output_interval=scenario.h, input=signals, output=["phi", "T_delta"])
+                               output_interval=scenario.h, input=signals, output=["phi", "T_delta"],
+                               start_values={"bicyclelpv.phi_0": scenario.phi0})
     jacobi = closed_loop.run(scenario, master="jacobi")
     assert len(result) == len(jacobi.time) == steps + 1
     difference = np.abs(result["phi"] - jacobi.x[:, 0]).max()
     print(f"fmucontainer: max |phi - Jacobi master| = {difference:.3e} rad over {steps} steps")
     assert difference <= 1e-12
+    assert result["phi"][0] == scenario.phi0, "the initial state set through the container's parameter"
     assert np.degrees(np.abs(result["phi"]).max()) > 1.0, "the slap must move the bicycle"

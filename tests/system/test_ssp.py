@@ -11,10 +11,10 @@ bicycle/test_importers.py). The Gauss-Seidel master, which has no delay, is
 compared with them only within the delay's effect: r*h of max |phi| (r the
 schedule's eigenvalue radius, h the step; see test_closed_loop.py).
 
-One importer limitation is pinned as a strict xfail (it fails the suite once
-fixed, so the marker gets removed): libcosim does not apply the SSD's start
-value of bicycle.phi, an output. fmpy.ssp wires an unconnected input to a stale
-connection, so the SSD lists connectors for connected variables only.
+The initial state is the plant's parameter bicycle.phi_0: libcosim applies SSD
+values to inputs and parameters only, so with it every importer starts where the
+SSD says. fmpy.ssp wires an unconnected input to a stale connection, so the SSD
+lists connectors for connected variables only.
 """
 
 from __future__ import annotations
@@ -124,7 +124,7 @@ def test_every_output_is_wired_to_the_same_named_input(ssd, closed_loop):
 
 def test_parameter_set_and_experiment(ssd):
     assert ssd.parameter_set_names == {PARAMETER_SET}
-    assert math.isclose(ssd.parameters[PLANT]["phi"], math.radians(-2.25), rel_tol=1e-15)
+    assert math.isclose(ssd.parameters[PLANT]["phi_0"], math.radians(-2.25), rel_tol=1e-15)
     assert ssd.parameters[PLANT]["v"] == 1.7 and ssd.parameters[CONTROLLER]["v"] == 1.7
     assert ssd.stop_time == 15.0
 
@@ -137,17 +137,12 @@ def test_ecos_agrees_with_the_masters(ssp_path, scenario, jacobi, gauss_seidel, 
 
 
 def test_libcosim_agrees_with_the_masters(ssp_path, scenario, jacobi, gauss_seidel, delay_tolerance):
-    """With bicycle.phi(0) given through libcosim's API: its SSP loader does not apply it (next test)."""
-    run = run_libcosim(ssp_path, scenario, initial_phi=scenario.phi0)
-    assert_agrees(run, jacobi, gauss_seidel, delay_tolerance)
+    assert_agrees(run_libcosim(ssp_path, scenario), jacobi, gauss_seidel, delay_tolerance)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="libcosim 0.0.6 applies SSD parameter values only to inputs and parameters: "
-    "'SSP parameter set initial: Non-input causality for variable bicycle:phi'; phi(0) stays 0",
-)
 def test_libcosim_applies_the_ssd_initial_roll_angle(ssp_path, scenario):
+    # The SSD sets bicycle.phi_0, a parameter, which libcosim applies (it refused the
+    # output phi before the initial state became parameters).
     run = run_libcosim(ssp_path, scenario)
     assert abs(run.x[1, 0] - scenario.phi0) < 0.01 * abs(scenario.phi0)
 

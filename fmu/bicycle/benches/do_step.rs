@@ -13,7 +13,10 @@ fn initialized() -> Box<Instance<Bicycle>> {
     let Some(mut inst) = Instance::<Bicycle>::standalone("bench") else {
         panic!("instantiate failed")
     };
-    assert_eq!(inst.set_real(&[vr::PHI.number()], &[0.01]), Fmi2Status::Ok);
+    assert_eq!(
+        inst.set_real(&[vr::PHI_0.number()], &[0.01]),
+        Fmi2Status::Ok
+    );
     assert_eq!(inst.enter_initialization_mode(), Fmi2Status::Ok);
     assert_eq!(inst.exit_initialization_mode(), Fmi2Status::Ok);
     // A speed in the self-stable window keeps the state bounded over millions of

@@ -23,7 +23,10 @@ fn run(w: usize) -> Vec<u64> {
         panic!("instantiating {name} failed");
     };
     let phi0 = 0.01 * (w as f64 + 1.0);
-    assert_eq!(bike.set_real(&[vr::PHI.number()], &[phi0]), Fmi2Status::Ok);
+    assert_eq!(
+        bike.set_real(&[vr::PHI_0.number()], &[phi0]),
+        Fmi2Status::Ok
+    );
     assert_eq!(bike.enter_initialization_mode(), Fmi2Status::Ok);
     assert_eq!(bike.exit_initialization_mode(), Fmi2Status::Ok);
     let all: Vec<u32> = (0..=vr::DELTA_DOT.number()).collect();

@@ -75,6 +75,12 @@ fn variables() -> Vec<ScalarVariable> {
             .causality(C::Input)
             .variability(V::Continuous)
             .start_real(2.0)
+            // The plant's declared range; between it and the schedule's narrower range
+            // the nearest end's gains are held (in_schedule false), beyond it refused.
+            .range(
+                Some(lpv::plant::SPEED_RANGE.0),
+                Some(lpv::plant::SPEED_RANGE.1),
+            )
             .unit("m/s", None)
             .description("Forward speed, the scheduling parameter of K(v)"),
     );
@@ -510,7 +516,7 @@ mod tests {
         use bicycle::model::vr as p;
         let mut plant = instance::<bicycle::Bicycle>(0.0);
         assert_eq!(
-            plant.set_real(&[p::PHI.number()], &[(-2.25f64).to_radians()]),
+            plant.set_real(&[p::PHI_0.number()], &[(-2.25f64).to_radians()]),
             Fmi2Status::Ok
         );
         assert_eq!(plant.exit_initialization_mode(), Fmi2Status::Ok);

@@ -18,7 +18,7 @@ use crate::logging::Logger;
 use crate::model::Model;
 use crate::saved::FmuStateHandle;
 use crate::state::Function;
-use std::ffi::{c_char, c_int, c_void, CStr};
+use std::ffi::{c_char, c_int, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 impl Logger {
@@ -644,11 +644,116 @@ pub unsafe fn get_status<M: Model, T>(
     unsafe { guard::<M>(c, f, |inst| query(inst, out.as_mut())) }
 }
 
+/// `fmi2EnterEventMode`, `fmi2EnterContinuousTimeMode`: a Model Exchange call
+/// with no argument but the instance, the [`Instance`] method `call`.
+///
+/// # Safety
+/// As [`instance`].
+pub unsafe fn model_exchange<M: Model>(
+    c: Fmi2Component,
+    f: Function,
+    call: impl FnOnce(&mut Instance<M>) -> Fmi2Status,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { guard::<M>(c, f, call) }
+}
+
+/// `fmi2NewDiscreteStates`.
+///
+/// # Safety
+/// `info` is NULL or valid for one write of `fmi2EventInfo`.
+pub unsafe fn new_discrete_states<M: Model>(
+    c: Fmi2Component,
+    info: *mut Fmi2EventInfo,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract; `info` is NULL or valid for a write.
+    unsafe {
+        guard::<M>(c, Function::NewDiscreteStates, |inst| {
+            inst.new_discrete_states(info.as_mut())
+        })
+    }
+}
+
+/// `fmi2CompletedIntegratorStep`: both flags written only on success.
+///
+/// # Safety
+/// `enter_event_mode` and `terminate` are NULL or valid for one write.
+pub unsafe fn completed_integrator_step<M: Model>(
+    c: Fmi2Component,
+    enter_event_mode: *mut Fmi2Boolean,
+    terminate: *mut Fmi2Boolean,
+) -> Fmi2Status {
+    let f = Function::CompletedIntegratorStep;
+    // SAFETY: forwarded contract; both pointers NULL or valid for a write.
+    unsafe {
+        guard::<M>(c, f, |inst| {
+            let (Some(event), Some(stop)) = (enter_event_mode.as_mut(), terminate.as_mut()) else {
+                return inst.refuse(f, "enterEventMode or terminateSimulation is NULL");
+            };
+            match inst.completed_integrator_step() {
+                Ok((e, t)) => {
+                    *event = Fmi2Boolean::from(e);
+                    *stop = Fmi2Boolean::from(t);
+                    Fmi2Status::Ok
+                }
+                Err(status) => status,
+            }
+        })
+    }
+}
+
+/// `fmi2SetTime`.
+///
+/// # Safety
+/// As [`instance`].
+pub unsafe fn set_time<M: Model>(c: Fmi2Component, time: f64) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { guard::<M>(c, Function::SetTime, |i| i.set_time(time)) }
+}
+
+/// `fmi2SetContinuousStates`.
+///
+/// # Safety
+/// `x` is NULL or valid for `n` reads.
+pub unsafe fn set_continuous_states<M: Model>(
+    c: Fmi2Component,
+    x: *const f64,
+    n: usize,
+) -> Fmi2Status {
+    let f = Function::SetContinuousStates;
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, f, |inst| match slice(x, n) {
+            Some(x) => inst.set_continuous_states(x),
+            None => null_array(inst, f, "x", n),
+        })
+    }
+}
+
+/// `fmi2GetDerivatives`, `fmi2GetEventIndicators`, `fmi2GetContinuousStates`,
+/// `fmi2GetNominalsOfContinuousStates` (the function `f`): `query` fills the
+/// importer's array of `n` Reals.
+///
+/// # Safety
+/// `out` is NULL or valid for `n` writes.
+pub unsafe fn get_vector<M: Model>(
+    c: Fmi2Component,
+    f: Function,
+    out: *mut f64,
+    n: usize,
+    query: impl FnOnce(&Instance<M>, &mut [f64]) -> Fmi2Status,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, f, |inst| match slice_mut(out, n) {
+            Some(out) => query(inst, out),
+            None => null_array(inst, f, "the array", n),
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests;
-
-/// Ignored pointer type of Model Exchange's `fmi2EventInfo`.
-pub type EventInfo = c_void;
 
 /// Exports the 44 FMI 2.0 functions for a model type.
 ///
@@ -717,16 +822,16 @@ macro_rules! export_fmi2 {
                 fmi2GetIntegerStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut c_int) -> Fmi2Status => ffi::get_status::<M, _>(c, F::GetIntegerStatus, v, |i, v| i.get_integer_status(k, v));
                 fmi2GetBooleanStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2Boolean) -> Fmi2Status => ffi::get_status::<M, _>(c, F::GetBooleanStatus, v, |i, v| i.get_boolean_status(k, v));
                 fmi2GetStringStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2String) -> Fmi2Status => ffi::get_status::<M, _>(c, F::GetStringStatus, v, |i, v| i.get_string_status(k, v));
-                fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status => ffi::unsupported::<M>(c, F::EnterEventMode);
-                fmi2NewDiscreteStates(c: Fmi2Component, _info: *mut ffi::EventInfo) -> Fmi2Status => ffi::unsupported::<M>(c, F::NewDiscreteStates);
-                fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status => ffi::unsupported::<M>(c, F::EnterContinuousTimeMode);
-                fmi2CompletedIntegratorStep(c: Fmi2Component, _np: Fmi2Boolean, _ev: *mut Fmi2Boolean, _term: *mut Fmi2Boolean) -> Fmi2Status => ffi::unsupported::<M>(c, F::CompletedIntegratorStep);
-                fmi2SetTime(c: Fmi2Component, _t: f64) -> Fmi2Status => ffi::unsupported::<M>(c, F::SetTime);
-                fmi2SetContinuousStates(c: Fmi2Component, _x: *const f64, _n: usize) -> Fmi2Status => ffi::unsupported::<M>(c, F::SetContinuousStates);
-                fmi2GetDerivatives(c: Fmi2Component, _dx: *mut f64, _n: usize) -> Fmi2Status => ffi::unsupported::<M>(c, F::GetDerivatives);
-                fmi2GetEventIndicators(c: Fmi2Component, _z: *mut f64, _n: usize) -> Fmi2Status => ffi::unsupported::<M>(c, F::GetEventIndicators);
-                fmi2GetContinuousStates(c: Fmi2Component, _x: *mut f64, _n: usize) -> Fmi2Status => ffi::unsupported::<M>(c, F::GetContinuousStates);
-                fmi2GetNominalsOfContinuousStates(c: Fmi2Component, _x: *mut f64, _n: usize) -> Fmi2Status => ffi::unsupported::<M>(c, F::GetNominalsOfContinuousStates);
+                fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status => ffi::model_exchange::<M>(c, F::EnterEventMode, |i| i.enter_event_mode());
+                fmi2NewDiscreteStates(c: Fmi2Component, info: *mut Fmi2EventInfo) -> Fmi2Status => ffi::new_discrete_states::<M>(c, info);
+                fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status => ffi::model_exchange::<M>(c, F::EnterContinuousTimeMode, |i| i.enter_continuous_time_mode());
+                fmi2CompletedIntegratorStep(c: Fmi2Component, _no_set_prior: Fmi2Boolean, event: *mut Fmi2Boolean, stop: *mut Fmi2Boolean) -> Fmi2Status => ffi::completed_integrator_step::<M>(c, event, stop);
+                fmi2SetTime(c: Fmi2Component, t: f64) -> Fmi2Status => ffi::set_time::<M>(c, t);
+                fmi2SetContinuousStates(c: Fmi2Component, x: *const f64, n: usize) -> Fmi2Status => ffi::set_continuous_states::<M>(c, x, n);
+                fmi2GetDerivatives(c: Fmi2Component, dx: *mut f64, n: usize) -> Fmi2Status => ffi::get_vector::<M>(c, F::GetDerivatives, dx, n, |i, o| i.get_derivatives(o));
+                fmi2GetEventIndicators(c: Fmi2Component, z: *mut f64, n: usize) -> Fmi2Status => ffi::get_vector::<M>(c, F::GetEventIndicators, z, n, |i, o| i.get_event_indicators(o));
+                fmi2GetContinuousStates(c: Fmi2Component, x: *mut f64, n: usize) -> Fmi2Status => ffi::get_vector::<M>(c, F::GetContinuousStates, x, n, |i, o| i.get_continuous_states(o));
+                fmi2GetNominalsOfContinuousStates(c: Fmi2Component, x: *mut f64, n: usize) -> Fmi2Status => ffi::get_vector::<M>(c, F::GetNominalsOfContinuousStates, x, n, |i, o| i.get_nominals_of_continuous_states(o));
             }
         }
     };

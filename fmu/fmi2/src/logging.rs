@@ -18,12 +18,15 @@ pub enum Category {
     Events = 3,
     /// Every FMI call with its arguments (debug).
     Calls = 4,
+    /// Discarded calls: nothing was done, the instance is usable.
+    Discard = 5,
 }
 
 impl Category {
     /// Every category, in declaration order.
-    pub const ALL: [Category; 5] = [
+    pub const ALL: [Category; 6] = [
         Category::Warning,
+        Category::Discard,
         Category::Error,
         Category::Fatal,
         Category::Events,
@@ -34,6 +37,7 @@ impl Category {
     pub fn name(self) -> &'static str {
         match self {
             Category::Warning => "logStatusWarning",
+            Category::Discard => "logStatusDiscard",
             Category::Error => "logStatusError",
             Category::Fatal => "logStatusFatal",
             Category::Events => "logEvents",
@@ -44,6 +48,7 @@ impl Category {
     fn c_name(self) -> &'static std::ffi::CStr {
         match self {
             Category::Warning => c"logStatusWarning",
+            Category::Discard => c"logStatusDiscard",
             Category::Error => c"logStatusError",
             Category::Fatal => c"logStatusFatal",
             Category::Events => c"logEvents",
@@ -54,6 +59,9 @@ impl Category {
     fn description(self) -> &'static str {
         match self {
             Category::Warning => "Calls that succeeded with a warning",
+            Category::Discard => {
+                "Calls that were discarded: nothing done, the instance still usable"
+            }
             Category::Error => "Calls that were refused or failed, with the reason",
             Category::Fatal => "Failures that make the instance unusable",
             Category::Events => "Notable events of the simulation (debug)",
@@ -69,7 +77,8 @@ impl Category {
     pub fn for_status(status: Fmi2Status) -> Category {
         match status {
             Fmi2Status::Ok | Fmi2Status::Pending => Category::Events,
-            Fmi2Status::Warning | Fmi2Status::Discard => Category::Warning,
+            Fmi2Status::Warning => Category::Warning,
+            Fmi2Status::Discard => Category::Discard,
             Fmi2Status::Error => Category::Error,
             Fmi2Status::Fatal => Category::Fatal,
         }
@@ -93,8 +102,10 @@ pub fn log_categories() -> Vec<LogCategory> {
 }
 
 /// Status categories are on unless switched off; debug ones only when asked for.
-const STATUS_CATEGORIES: u8 =
-    Category::Warning.bit() | Category::Error.bit() | Category::Fatal.bit();
+const STATUS_CATEGORIES: u8 = Category::Warning.bit()
+    | Category::Discard.bit()
+    | Category::Error.bit()
+    | Category::Fatal.bit();
 const ALL_CATEGORIES: u8 = STATUS_CATEGORIES | Category::Events.bit() | Category::Calls.bit();
 
 /// An instance's logger: the importer's callbacks, its instance name and the
@@ -180,6 +191,11 @@ impl Logger {
         self.log(Fmi2Status::Warning, Category::Warning, message);
     }
 
+    /// Logs why a call was discarded (status `fmi2Discard`).
+    pub fn discard(&self, message: &str) {
+        self.log(Fmi2Status::Discard, Category::Discard, message);
+    }
+
     /// Logs an error.
     pub fn error(&self, message: &str) {
         self.log(Fmi2Status::Error, Category::Error, message);
@@ -210,7 +226,7 @@ mod tests {
             assert_eq!(Category::from_name(c.name()), Some(c));
             assert_eq!(c.c_name().to_str().ok(), Some(c.name()));
         }
-        assert_eq!(log_categories().len(), 5);
+        assert_eq!(log_categories().len(), 6);
         assert_eq!(Category::from_name("logAll"), None);
     }
 

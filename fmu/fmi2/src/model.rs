@@ -3,7 +3,7 @@
 use crate::error::LayerError;
 use crate::logging::Logger;
 use crate::values::{Table, Values};
-use model_description::{CoSimulation, ModelDescription};
+use model_description::{CoSimulation, ModelDescription, ModelExchange};
 use std::sync::{Arc, Mutex, PoisonError};
 
 /// The `CoSimulation` element of every model on this layer: its capability flags
@@ -16,6 +16,22 @@ pub fn co_simulation(model_identifier: &str) -> CoSimulation {
         can_interpolate_inputs: false,
         max_output_derivative_order: 0,
         can_run_asynchronuously: false,
+        can_be_instantiated_only_once_per_process: false,
+        can_not_use_memory_management_functions: true,
+        can_get_and_set_fmu_state: true,
+        can_serialize_fmu_state: true,
+        provides_directional_derivative: false,
+    }
+}
+
+/// The `ModelExchange` element for a model that computes its state derivatives
+/// ([`Model::derivatives`]): the flags are facts about the layer, as for co-simulation.
+pub fn model_exchange(model_identifier: &str) -> ModelExchange {
+    ModelExchange {
+        model_identifier: model_identifier.to_owned(),
+        needs_execution_tool: false,
+        // There are no events: nothing happens at an integrator step.
+        completed_integrator_step_not_needed: true,
         can_be_instantiated_only_once_per_process: false,
         can_not_use_memory_management_functions: true,
         can_get_and_set_fmu_state: true,
@@ -52,6 +68,11 @@ pub struct ModelInfo {
     pub guid: String,
     /// Per-base-type value-reference tables, for get/set dispatch.
     pub table: Table,
+    /// Model Exchange: the Real value references of the continuous states `x`, in
+    /// the order of `ModelStructure/Derivatives` (empty for co-simulation only).
+    pub states: Vec<u32>,
+    /// The Real value references of their derivatives, in the same order.
+    pub derivatives: Vec<u32>,
 }
 
 impl ModelInfo {
@@ -59,10 +80,23 @@ impl ModelInfo {
     pub fn new(description: ModelDescription) -> Result<ModelInfo, LayerError> {
         let guid = description.guid()?;
         let table = Table::new(&description)?;
+        let reference = |index: usize| description.variables[index - 1].value_reference;
+        let states = description
+            .state_indices()
+            .into_iter()
+            .map(reference)
+            .collect();
+        let derivatives = description
+            .derivative_indices()
+            .into_iter()
+            .map(reference)
+            .collect();
         Ok(ModelInfo {
             description,
             guid,
             table,
+            states,
+            derivatives,
         })
     }
 }
@@ -78,6 +112,13 @@ pub trait Model: Sized + Send + 'static {
 
     /// A model at its start values, at instantiation and after `fmi2Reset`.
     fn new(values: &Values) -> Self;
+
+    /// Computes the values with `initial="calculated"` that follow from the
+    /// parameters and start values (the initial state from its parameters): on
+    /// entering Initialization Mode, after every set in it and before
+    /// [`Model::exit_initialization`], so that a get in Initialization Mode sees
+    /// them. Nothing by default.
+    fn calculate_initial(&mut self, _values: &mut Values) {}
 
     /// Called by `fmi2ExitInitializationMode` with the values the importer set:
     /// compute calculated outputs and check parameters. Nothing by default, for
@@ -105,6 +146,12 @@ pub trait Model: Sized + Send + 'static {
     /// a model whose outputs depend directly on its inputs recomputes them here, so
     /// that a get right after the set sees them (direct feedthrough).
     fn values_set(&mut self, _values: &mut Values, _time: f64, _log: &Logger) {}
+
+    /// Model Exchange: writes the state derivatives (the variables declared
+    /// `derivative_of` a state) into `values`, for the states, inputs and
+    /// parameters in it. Called whenever one of them may have changed. Nothing
+    /// by default, for a model without `ModelExchange`.
+    fn derivatives(&mut self, _values: &mut Values) {}
 
     /// The model's own state beyond `values`, appended as plain bytes (FMU state).
     fn save_state(&self, out: &mut Vec<u8>);

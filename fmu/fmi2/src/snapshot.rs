@@ -106,7 +106,7 @@ impl Snapshot {
         // Only states in which fmi2GetFMUstate may be called can be in a genuine
         // FMU state; restoring another (stepInProgress, fatal) would strand the
         // instance where not even fmi2Reset is allowed.
-        if !Function::GetFmuState.allowed_states().contains(state) {
+        if !Function::GetFmuState.saveable_in(state) {
             return Err(err(format!(
                 "the buffer holds the instance state {}, in which no FMU state can be saved",
                 state.name()

@@ -1,7 +1,18 @@
-//! The FMI 2.0 co-simulation state machine as data: each function has the set
-//! of states it may be called in, checked in one place before its body runs.
+//! The FMI 2.0 state machines, co-simulation (§4.2.4) and Model Exchange
+//! (§3.2.3), as data: each function has, per interface, the set of states it
+//! may be called in, checked in one place before its body runs.
 
-/// A state of a co-simulation instance (FMI 2.0 §4.2.4).
+/// The interface an instance was created for (`fmuType` of `fmi2Instantiate`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Interface {
+    /// `fmi2CoSimulation`: the FMU steps itself (`fmi2DoStep`).
+    CoSimulation,
+    /// `fmi2ModelExchange`: the importer integrates the derivatives.
+    ModelExchange,
+}
+
+/// A state of an instance: co-simulation's and Model Exchange's, which share
+/// the life cycle around them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(u8)]
 pub enum State {
@@ -23,11 +34,15 @@ pub enum State {
     Error = 7,
     /// A call returned `fmi2Fatal`; only free remains.
     Fatal = 8,
+    /// Model Exchange: event mode (after initialization, `fmi2EnterEventMode`).
+    EventMode = 9,
+    /// Model Exchange: continuous-time mode, where the importer integrates.
+    ContinuousTimeMode = 10,
 }
 
 impl State {
     /// Every state, for tables and tests.
-    pub const ALL: [State; 9] = [
+    pub const ALL: [State; 11] = [
         State::Instantiated,
         State::InitializationMode,
         State::StepComplete,
@@ -37,6 +52,8 @@ impl State {
         State::Terminated,
         State::Error,
         State::Fatal,
+        State::EventMode,
+        State::ContinuousTimeMode,
     ];
 
     /// The standard's name of the state, for log messages.
@@ -51,6 +68,8 @@ impl State {
             State::Terminated => "terminated",
             State::Error => "error",
             State::Fatal => "fatal",
+            State::EventMode => "eventMode",
+            State::ContinuousTimeMode => "continuousTimeMode",
         }
     }
 
@@ -87,7 +106,12 @@ impl States {
 
 use State::*;
 
-const NONE: States = States(0);
+impl States {
+    /// The empty set: a function never allowed (under one interface).
+    pub const NONE: States = States(0);
+}
+
+const NONE: States = States::NONE;
 const ANY_BUT_FATAL: States = States::of(&[
     Instantiated,
     InitializationMode,
@@ -128,8 +152,34 @@ const STATUS_QUERY: States = States::of(&[
     Terminated,
 ]);
 
+// Model Exchange (§3.2.3): the same life cycle, with event and continuous-time
+// mode in place of the co-simulation step states.
+const ME_ANY_BUT_FATAL: States = States::of(&[
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+    Error,
+]);
+const ME_READABLE: States = States::of(&[
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+    Error,
+]);
+const ME_WRITABLE: States = States::of(&[
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+]);
+const ME_RUNNING: States = States::of(&[EventMode, ContinuousTimeMode]);
+const ME_AFTER_INIT: States = States::of(&[EventMode, ContinuousTimeMode, Terminated, Error]);
+
 macro_rules! functions {
-    ($($variant:ident => $name:literal, $states:expr;)*) => {
+    ($($variant:ident => $name:literal, $states:expr, $me_states:expr;)*) => {
         /// One of the 44 FMI 2.0 functions (Model Exchange ones included).
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
         pub enum Function { $(
@@ -146,63 +196,77 @@ macro_rules! functions {
                 match self { $(Function::$variant => $name),* }
             }
 
-            /// The states in which the standard allows the call.
-            pub const fn allowed_states(self) -> States {
-                match self { $(Function::$variant => $states),* }
+            /// The states in which the standard allows the call, per interface.
+            pub const fn allowed_states(self, interface: Interface) -> States {
+                match interface {
+                    Interface::CoSimulation => match self { $(Function::$variant => $states),* },
+                    Interface::ModelExchange => match self { $(Function::$variant => $me_states),* },
+                }
             }
         }
     };
 }
 
+// function => C name, co-simulation states, Model Exchange states.
 functions! {
-    GetTypesPlatform => "fmi2GetTypesPlatform", ANY_BUT_FATAL;
-    GetVersion => "fmi2GetVersion", ANY_BUT_FATAL;
-    SetDebugLogging => "fmi2SetDebugLogging", ANY_BUT_FATAL;
-    Instantiate => "fmi2Instantiate", NONE;
-    FreeInstance => "fmi2FreeInstance", SETTABLE;
-    SetupExperiment => "fmi2SetupExperiment", States::of(&[Instantiated]);
-    EnterInitializationMode => "fmi2EnterInitializationMode", States::of(&[Instantiated]);
-    ExitInitializationMode => "fmi2ExitInitializationMode", States::of(&[InitializationMode]);
-    Terminate => "fmi2Terminate", States::of(&[StepComplete, StepFailed]);
-    Reset => "fmi2Reset", SETTABLE;
-    GetReal => "fmi2GetReal", READABLE;
-    GetInteger => "fmi2GetInteger", READABLE;
-    GetBoolean => "fmi2GetBoolean", READABLE;
-    GetString => "fmi2GetString", READABLE;
-    SetReal => "fmi2SetReal", WRITABLE;
-    SetInteger => "fmi2SetInteger", WRITABLE;
-    SetBoolean => "fmi2SetBoolean", WRITABLE;
-    SetString => "fmi2SetString", WRITABLE;
-    GetFmuState => "fmi2GetFMUstate", SETTABLE;
-    SetFmuState => "fmi2SetFMUstate", SETTABLE;
-    FreeFmuState => "fmi2FreeFMUstate", SETTABLE;
-    SerializedFmuStateSize => "fmi2SerializedFMUstateSize", SETTABLE;
-    SerializeFmuState => "fmi2SerializeFMUstate", SETTABLE;
-    DeSerializeFmuState => "fmi2DeSerializeFMUstate", SETTABLE;
-    GetDirectionalDerivative => "fmi2GetDirectionalDerivative", READABLE;
-    SetRealInputDerivatives => "fmi2SetRealInputDerivatives", WRITABLE;
-    GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives", States::of(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]);
-    DoStep => "fmi2DoStep", States::of(&[StepComplete]);
-    CancelStep => "fmi2CancelStep", States::of(&[StepInProgress]);
-    GetStatus => "fmi2GetStatus", STATUS_QUERY;
-    GetRealStatus => "fmi2GetRealStatus", STATUS_QUERY;
-    GetIntegerStatus => "fmi2GetIntegerStatus", STATUS_QUERY;
-    GetBooleanStatus => "fmi2GetBooleanStatus", STATUS_QUERY;
-    GetStringStatus => "fmi2GetStringStatus", STATUS_QUERY;
-    // Model Exchange: never allowed in a co-simulation instance.
-    EnterEventMode => "fmi2EnterEventMode", NONE;
-    NewDiscreteStates => "fmi2NewDiscreteStates", NONE;
-    EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode", NONE;
-    CompletedIntegratorStep => "fmi2CompletedIntegratorStep", NONE;
-    SetTime => "fmi2SetTime", NONE;
-    SetContinuousStates => "fmi2SetContinuousStates", NONE;
-    GetDerivatives => "fmi2GetDerivatives", NONE;
-    GetEventIndicators => "fmi2GetEventIndicators", NONE;
-    GetContinuousStates => "fmi2GetContinuousStates", NONE;
-    GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates", NONE;
+    GetTypesPlatform => "fmi2GetTypesPlatform", ANY_BUT_FATAL, ME_ANY_BUT_FATAL;
+    GetVersion => "fmi2GetVersion", ANY_BUT_FATAL, ME_ANY_BUT_FATAL;
+    SetDebugLogging => "fmi2SetDebugLogging", ANY_BUT_FATAL, ME_ANY_BUT_FATAL;
+    Instantiate => "fmi2Instantiate", NONE, NONE;
+    FreeInstance => "fmi2FreeInstance", SETTABLE, ME_ANY_BUT_FATAL;
+    SetupExperiment => "fmi2SetupExperiment", States::of(&[Instantiated]), States::of(&[Instantiated]);
+    EnterInitializationMode => "fmi2EnterInitializationMode", States::of(&[Instantiated]), States::of(&[Instantiated]);
+    ExitInitializationMode => "fmi2ExitInitializationMode", States::of(&[InitializationMode]), States::of(&[InitializationMode]);
+    Terminate => "fmi2Terminate", States::of(&[StepComplete, StepFailed]), ME_RUNNING;
+    Reset => "fmi2Reset", SETTABLE, ME_ANY_BUT_FATAL;
+    GetReal => "fmi2GetReal", READABLE, ME_READABLE;
+    GetInteger => "fmi2GetInteger", READABLE, ME_READABLE;
+    GetBoolean => "fmi2GetBoolean", READABLE, ME_READABLE;
+    GetString => "fmi2GetString", READABLE, ME_READABLE;
+    SetReal => "fmi2SetReal", WRITABLE, ME_WRITABLE;
+    SetInteger => "fmi2SetInteger", WRITABLE, ME_WRITABLE;
+    SetBoolean => "fmi2SetBoolean", WRITABLE, ME_WRITABLE;
+    SetString => "fmi2SetString", WRITABLE, ME_WRITABLE;
+    GetFmuState => "fmi2GetFMUstate", SETTABLE, ME_ANY_BUT_FATAL;
+    SetFmuState => "fmi2SetFMUstate", SETTABLE, ME_ANY_BUT_FATAL;
+    FreeFmuState => "fmi2FreeFMUstate", SETTABLE, ME_ANY_BUT_FATAL;
+    SerializedFmuStateSize => "fmi2SerializedFMUstateSize", SETTABLE, ME_ANY_BUT_FATAL;
+    SerializeFmuState => "fmi2SerializeFMUstate", SETTABLE, ME_ANY_BUT_FATAL;
+    DeSerializeFmuState => "fmi2DeSerializeFMUstate", SETTABLE, ME_ANY_BUT_FATAL;
+    GetDirectionalDerivative => "fmi2GetDirectionalDerivative", READABLE, ME_READABLE;
+    // Co-simulation only: never allowed in a Model Exchange instance.
+    SetRealInputDerivatives => "fmi2SetRealInputDerivatives", WRITABLE, NONE;
+    GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives", States::of(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]), NONE;
+    DoStep => "fmi2DoStep", States::of(&[StepComplete]), NONE;
+    CancelStep => "fmi2CancelStep", States::of(&[StepInProgress]), NONE;
+    GetStatus => "fmi2GetStatus", STATUS_QUERY, NONE;
+    GetRealStatus => "fmi2GetRealStatus", STATUS_QUERY, NONE;
+    GetIntegerStatus => "fmi2GetIntegerStatus", STATUS_QUERY, NONE;
+    GetBooleanStatus => "fmi2GetBooleanStatus", STATUS_QUERY, NONE;
+    GetStringStatus => "fmi2GetStringStatus", STATUS_QUERY, NONE;
+    // Model Exchange only: never allowed in a co-simulation instance.
+    EnterEventMode => "fmi2EnterEventMode", NONE, ME_RUNNING;
+    NewDiscreteStates => "fmi2NewDiscreteStates", NONE, States::of(&[EventMode]);
+    EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode", NONE, States::of(&[EventMode]);
+    CompletedIntegratorStep => "fmi2CompletedIntegratorStep", NONE, States::of(&[ContinuousTimeMode]);
+    SetTime => "fmi2SetTime", NONE, ME_RUNNING;
+    SetContinuousStates => "fmi2SetContinuousStates", NONE, States::of(&[ContinuousTimeMode]);
+    GetDerivatives => "fmi2GetDerivatives", NONE, ME_AFTER_INIT;
+    GetEventIndicators => "fmi2GetEventIndicators", NONE, ME_READABLE;
+    GetContinuousStates => "fmi2GetContinuousStates", NONE, ME_READABLE;
+    GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates", NONE, States::of(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]);
 }
 
 impl Function {
+    /// Whether the function is allowed in `state` under either interface (an FMU
+    /// state saved by one kind of instance names a state of that kind).
+    pub const fn saveable_in(self, state: State) -> bool {
+        self.allowed_states(Interface::CoSimulation).contains(state)
+            || self
+                .allowed_states(Interface::ModelExchange)
+                .contains(state)
+    }
+
     /// Whether the function belongs to the Model Exchange interface only.
     pub fn is_model_exchange_only(self) -> bool {
         matches!(
@@ -242,26 +306,61 @@ mod tests {
 
     #[test]
     fn do_step_only_from_step_complete_and_nothing_but_free_after_fatal() {
+        let cs = Interface::CoSimulation;
         for state in State::ALL {
             assert_eq!(
-                Function::DoStep.allowed_states().contains(state),
+                Function::DoStep.allowed_states(cs).contains(state),
                 state == StepComplete
             );
             if state == Fatal {
-                assert!(Function::ALL
-                    .iter()
-                    .all(|f| !f.allowed_states().contains(state)));
+                for interface in [cs, Interface::ModelExchange] {
+                    assert!(Function::ALL
+                        .iter()
+                        .all(|f| !f.allowed_states(interface).contains(state)));
+                }
             }
         }
     }
 
     #[test]
+    fn each_interface_refuses_the_other_ones_functions_and_states() {
+        for f in Function::ALL {
+            let cs = f.allowed_states(Interface::CoSimulation);
+            let me = f.allowed_states(Interface::ModelExchange);
+            if f.is_model_exchange_only() {
+                assert_eq!(cs, NONE, "{f:?}");
+            }
+            for s in [StepComplete, StepInProgress, StepFailed, StepCanceled] {
+                assert!(!me.contains(s), "{f:?} in {s:?}");
+            }
+            for s in [EventMode, ContinuousTimeMode] {
+                assert!(!cs.contains(s), "{f:?} in {s:?}");
+            }
+        }
+        let me = Interface::ModelExchange;
+        assert!(!Function::DoStep.allowed_states(me).contains(EventMode));
+        // The integrator's loop: states set and derivatives read in continuous time only.
+        assert!(Function::SetContinuousStates
+            .allowed_states(me)
+            .contains(ContinuousTimeMode));
+        assert!(!Function::SetContinuousStates
+            .allowed_states(me)
+            .contains(EventMode));
+        assert!(Function::Terminate.allowed_states(me).contains(EventMode));
+        assert!(!Function::GetDerivatives
+            .allowed_states(me)
+            .contains(InitializationMode));
+    }
+
+    #[test]
     fn error_state_allows_reset_and_set_fmu_state_but_not_stepping() {
-        assert!(Function::Reset.allowed_states().contains(Error));
-        assert!(Function::SetFmuState.allowed_states().contains(Error));
-        assert!(Function::FreeInstance.allowed_states().contains(Error));
-        assert!(!Function::Terminate.allowed_states().contains(Error));
-        assert!(!Function::SetReal.allowed_states().contains(Error));
+        for i in [Interface::CoSimulation, Interface::ModelExchange] {
+            assert!(Function::Reset.allowed_states(i).contains(Error));
+            assert!(Function::SetFmuState.allowed_states(i).contains(Error));
+            assert!(Function::FreeInstance.allowed_states(i).contains(Error));
+            assert!(!Function::Terminate.allowed_states(i).contains(Error));
+            assert!(!Function::SetReal.allowed_states(i).contains(Error));
+        }
     }
 
     #[test]
@@ -269,6 +368,6 @@ mod tests {
         for state in State::ALL {
             assert_eq!(State::from_u8(state as u8), Some(state));
         }
-        assert_eq!(State::from_u8(9), None);
+        assert_eq!(State::from_u8(11), None);
     }
 }

@@ -42,15 +42,23 @@ impl Meta {
             State::InitializationMode => {
                 Some("in initialization mode only inputs and variables with initial=exact may be set")
             }
-            State::StepComplete
+            State::StepComplete | State::EventMode
                 if input
                     || (self.causality == Causality::Parameter
                         && self.variability == Variability::Tunable) =>
             {
                 None
             }
-            State::StepComplete => {
+            State::StepComplete | State::EventMode => {
                 Some("after initialization only inputs and tunable parameters may be set")
+            }
+            State::ContinuousTimeMode
+                if input && self.variability == Variability::Continuous =>
+            {
+                None
+            }
+            State::ContinuousTimeMode => {
+                Some("in continuous-time mode only continuous inputs may be set")
             }
             _ => Some("values cannot be set in this state"),
         }

@@ -10,6 +10,15 @@ use nalgebra::{Matrix2, Matrix4, Vector4};
 /// Number of states: `x = [phi, delta, phi_dot, delta_dot]`.
 pub const STATES: usize = 4;
 
+/// The forward speeds (m/s) the model is declared for, `[min, max]` of the FMUs'
+/// `v`. The model linearizes the Whipple bicycle about upright forward riding:
+/// `v < 0` (riding backwards) is outside it, `v = 0` (standing) is its limit. Above
+/// 10 m/s (36 km/h) the assumptions it rests on (rolling without slip, no
+/// aerodynamic drag, rigid frame) stop being the dominant physics for an
+/// unridden bicycle, and the paper's experiments and the schedule (1 to 5 m/s)
+/// stay well inside.
+pub const SPEED_RANGE: (f64, f64) = (0.0, 10.0);
+
 /// Entries of rows 3–4 of `A(v)` in eq. (4), as printed in the paper.
 ///
 /// `A[2..4, 0..2] = -M⁻¹ (g K0 + v² K2)`, `A[2..4, 2..4] = -M⁻¹ v C1`.

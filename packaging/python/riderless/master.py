@@ -231,7 +231,9 @@ class ClosedLoop:
         try:
             x0 = {"phi": scenario.phi0, "delta": 0.0, "phi_dot": 0.0, "delta_dot": 0.0}
             v0 = scenario.v(0.0)
-            plant.initialize(0.0, **x0, v=v0, T_phi=scenario.T_phi(0.0))
+            # The plant's initial state is its parameters phi_0 ...; the controller's
+            # inputs of the same names see it before its first sample.
+            plant.initialize(0.0, **{f"{n}_0": x for n, x in x0.items()}, v=v0, T_phi=scenario.T_phi(0.0))
             controller.initialize(0.0, **x0, v=v0, **scenario.controller)
             loop = _Loop(plant, controller, scenario)
             if master == "gauss-seidel":

@@ -97,7 +97,7 @@ pub fn envelope(payload: &[u8]) -> Vec<u8> {
 /// Whether an instance can be in `state` when `fmi2GetFMUstate` is called,
 /// i.e. whether a genuine FMU state can hold it.
 pub fn can_be_saved_in(state: State) -> bool {
-    fmi2::Function::GetFmuState.allowed_states().contains(state)
+    fmi2::Function::GetFmuState.saveable_in(state)
 }
 
 /// Steps a reset instance through a short normal run: an instance that came

@@ -127,9 +127,19 @@ impl<M: Model> Instance<M> {
 
     /// Lets the model react to new values where its outputs may depend on them.
     fn after_set(&mut self) {
-        if matches!(self.state, State::InitializationMode | State::StepComplete) {
+        if self.state == State::InitializationMode {
+            self.model.calculate_initial(&mut self.values);
+        }
+        if matches!(
+            self.state,
+            State::InitializationMode
+                | State::StepComplete
+                | State::EventMode
+                | State::ContinuousTimeMode
+        ) {
             self.model
                 .values_set(&mut self.values, self.time, &self.log);
+            self.model.derivatives(&mut self.values);
         }
     }
 
@@ -217,10 +227,16 @@ impl<M: Model> Instance<M> {
     }
 }
 
+/// Why `x` is outside the variable's declared `[min, max]`, naming the range.
 fn range_violation(meta: &Meta, x: f64) -> Option<String> {
+    let below = meta.min.is_some_and(|lo| x < lo);
+    let above = meta.max.is_some_and(|hi| x > hi);
     match (meta.min, meta.max) {
-        (Some(lo), _) if x < lo => Some(format!("must be >= {lo}, got {x}")),
-        (_, Some(hi)) if x > hi => Some(format!("must be <= {hi}, got {x}")),
+        (Some(lo), Some(hi)) if below || above => Some(format!(
+            "must be in its declared range [{lo}, {hi}], got {x}"
+        )),
+        (Some(lo), _) if below => Some(format!("must be >= {lo}, got {x}")),
+        (_, Some(hi)) if above => Some(format!("must be <= {hi}, got {x}")),
         _ => None,
     }
 }

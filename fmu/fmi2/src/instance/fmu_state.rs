@@ -54,6 +54,16 @@ impl<M: Model> Instance<M> {
             Ok(snapshot) => snapshot,
             Err(s) => return s,
         };
+        if !f.allowed_states(self.interface).contains(snapshot.state) {
+            return self.refuse(
+                f,
+                &format!(
+                    "the FMU state was saved in state {}, which a {:?} instance does not have",
+                    snapshot.state.name(),
+                    self.interface
+                ),
+            );
+        }
         let mut model = M::new(&snapshot.values);
         if model
             .restore_state(&snapshot.model, &snapshot.values)

@@ -12,7 +12,7 @@ use crate::abi::{
 use crate::logging::Logger;
 use crate::model::{InfoRef, Model};
 use crate::saved::SavedStates;
-use crate::state::{Function, State};
+use crate::state::{Function, Interface, State};
 use crate::uri::file_uri_to_path;
 use crate::values::Values;
 use std::ffi::CString;
@@ -20,6 +20,7 @@ use std::path::PathBuf;
 
 mod access;
 mod fmu_state;
+mod model_exchange;
 #[cfg(test)]
 mod tests;
 
@@ -65,6 +66,8 @@ pub struct Instance<M: Model> {
     pub(crate) info: InfoRef,
     pub(crate) log: Logger,
     pub(crate) state: State,
+    /// Co-simulation or Model Exchange, as instantiated; fixes the state table.
+    pub(crate) interface: Interface,
     time: f64,
     stop_time: Option<f64>,
     values: Values,
@@ -106,19 +109,30 @@ impl<M: Model> Instance<M> {
             refuse(&log, f, "instanceName is NULL or empty");
             return None;
         }
-        if args.fmu_type != crate::abi::FMI2_CO_SIMULATION {
-            let what = if args.fmu_type == crate::abi::FMI2_MODEL_EXCHANGE {
-                "fmi2ModelExchange".to_owned()
-            } else {
-                format!("the unknown fmuType {}", args.fmu_type)
-            };
-            refuse(
-                &log,
-                f,
-                &format!("{identifier} supports only fmi2CoSimulation, not {what}"),
-            );
-            return None;
-        }
+        let interface = match args.fmu_type {
+            crate::abi::FMI2_CO_SIMULATION => Interface::CoSimulation,
+            crate::abi::FMI2_MODEL_EXCHANGE if info.description.model_exchange.is_some() => {
+                Interface::ModelExchange
+            }
+            crate::abi::FMI2_MODEL_EXCHANGE => {
+                refuse(
+                    &log,
+                    f,
+                    &format!("{identifier} implements Co-Simulation only, not fmi2ModelExchange"),
+                );
+                return None;
+            }
+            other => {
+                refuse(
+                    &log,
+                    f,
+                    &format!(
+                        "the unknown fmuType {other} (fmi2ModelExchange is 0, fmi2CoSimulation 1)"
+                    ),
+                );
+                return None;
+            }
+        };
         match args.guid {
             Some(guid) if guid == info.guid => {}
             other => {
@@ -147,12 +161,13 @@ impl<M: Model> Instance<M> {
         };
         let values = Values::start(&info.description, &info.table);
         let model = M::new(&values);
-        log.call(|| format!("{}(\"{name}\") -> instantiated", f.name()));
+        log.call(|| format!("{}(\"{name}\", {interface:?}) -> instantiated", f.name()));
         Some(Box::new(Instance {
             magic: INSTANCE_MAGIC,
             info,
             log,
             state: State::Instantiated,
+            interface,
             time: 0.0,
             stop_time: None,
             values,
@@ -166,10 +181,19 @@ impl<M: Model> Instance<M> {
     /// An instance with this binary's GUID and no logger (messages are dropped):
     /// for a model's own tests and benchmarks, which drive it without an importer.
     pub fn standalone(instance_name: &str) -> Option<Box<Self>> {
+        Self::standalone_as(instance_name, crate::abi::FMI2_CO_SIMULATION)
+    }
+
+    /// [`Instance::standalone`] for Model Exchange (`None` for a model without it).
+    pub fn standalone_model_exchange(instance_name: &str) -> Option<Box<Self>> {
+        Self::standalone_as(instance_name, crate::abi::FMI2_MODEL_EXCHANGE)
+    }
+
+    fn standalone_as(instance_name: &str, fmu_type: crate::abi::Fmi2Type) -> Option<Box<Self>> {
         let guid = M::info().ok()?.guid.clone();
         Self::instantiate(InstantiateArgs {
             instance_name: Some(instance_name),
-            fmu_type: crate::abi::FMI2_CO_SIMULATION,
+            fmu_type,
             guid: Some(&guid),
             resource_location: None,
             callbacks: Some(Fmi2CallbackFunctions {
@@ -185,18 +209,31 @@ impl<M: Model> Instance<M> {
 
     /// The state-machine check every function passes first.
     pub(crate) fn check(&self, f: Function) -> Result<(), Fmi2Status> {
-        if f.allowed_states().contains(self.state) {
+        let allowed = f.allowed_states(self.interface);
+        if allowed.contains(self.state) {
             return Ok(());
         }
-        let why = if f.is_model_exchange_only() {
-            format!(
-                "{} is a Co-Simulation FMU; Model Exchange functions are not supported",
-                self.info.description.co_simulation.model_identifier
-            )
+        let identifier = &self.info.description.co_simulation.model_identifier;
+        let other = match self.interface {
+            Interface::CoSimulation => Interface::ModelExchange,
+            Interface::ModelExchange => Interface::CoSimulation,
+        };
+        let why = if allowed == crate::state::States::NONE && f.allowed_states(other) != allowed {
+            match self.interface {
+                Interface::CoSimulation if self.info.description.model_exchange.is_none() => format!(
+                    "{identifier} implements Co-Simulation only; Model Exchange functions are not supported"
+                ),
+                Interface::CoSimulation => format!(
+                    "this instance of {identifier} is for Co-Simulation; Model Exchange functions need an instance for fmi2ModelExchange"
+                ),
+                Interface::ModelExchange => format!(
+                    "this instance of {identifier} is for Model Exchange; co-simulation functions need an instance for fmi2CoSimulation"
+                ),
+            }
         } else {
             let allowed: Vec<&str> = State::ALL
                 .iter()
-                .filter(|s| f.allowed_states().contains(**s))
+                .filter(|s| allowed.contains(**s))
                 .map(|s| s.name())
                 .collect();
             format!(
@@ -244,10 +281,16 @@ impl<M: Model> Instance<M> {
         }
         match self.log.set_categories(on, categories) {
             Ok(()) => Fmi2Status::Ok,
-            Err(name) => self.refuse(
-                f,
-                &format!("unknown log category '{name}' (declared: logStatusWarning, logStatusError, logStatusFatal, logEvents, logCalls)"),
-            ),
+            Err(name) => {
+                let declared: Vec<&str> = crate::Category::ALL.iter().map(|c| c.name()).collect();
+                self.refuse(
+                    f,
+                    &format!(
+                        "unknown log category '{name}' (declared: {})",
+                        declared.join(", ")
+                    ),
+                )
+            }
         }
     }
 
@@ -277,6 +320,7 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.check(Function::EnterInitializationMode) {
             return s;
         }
+        self.model.calculate_initial(&mut self.values);
         self.state = State::InitializationMode;
         Fmi2Status::Ok
     }
@@ -287,12 +331,17 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.check(f) {
             return s;
         }
+        self.model.calculate_initial(&mut self.values);
         match self
             .model
             .exit_initialization(&mut self.values, self.time, &self.log)
         {
             Ok(()) => {
-                self.state = State::StepComplete;
+                self.model.derivatives(&mut self.values);
+                self.state = match self.interface {
+                    Interface::CoSimulation => State::StepComplete,
+                    Interface::ModelExchange => State::EventMode,
+                };
                 Fmi2Status::Ok
             }
             Err(e) => self.model_failed(f, e),
@@ -384,6 +433,7 @@ impl<M: Model> Instance<M> {
         match self.model.do_step(&mut self.values, time, step, &self.log) {
             Ok(()) => {
                 self.time = time + step;
+                self.model.derivatives(&mut self.values);
                 Fmi2Status::Ok
             }
             Err(e) => self.model_failed(f, e),
@@ -446,7 +496,7 @@ impl<M: Model> Instance<M> {
                 Fmi2Status::Ok
             }
             None => {
-                self.log.warning(&format!(
+                self.log.discard(&format!(
                     "{}: status kind {kind} is not available: this FMU steps synchronously",
                     f.name()
                 ));
@@ -467,9 +517,6 @@ impl<M: Model> Instance<M> {
             Function::SetRealInputDerivatives => "canInterpolateInputs is false",
             Function::GetRealOutputDerivatives => "maxOutputDerivativeOrder is 0",
             Function::CancelStep => "canRunAsynchronuously is false",
-            _ if f.is_model_exchange_only() => {
-                "this FMU implements Co-Simulation only; Model Exchange functions are not supported"
-            }
             _ => "this FMU does not implement it",
         };
         self.refuse(f, why)

@@ -202,12 +202,26 @@ fn ranges_are_enforced_on_set() {
     let mut i = testing::instance::<Integrator>();
     assert_eq!(i.set_real(&[K.number()], &[-1.0]), Fmi2Status::Error);
     assert!(
-        last_message(&i).contains("'k' must be >= 0, got -1"),
+        last_message(&i).contains("'k' must be in its declared range [0, 10], got -1"),
         "{}",
         last_message(&i)
     );
     assert_eq!(i.set_real(&[K.number()], &[11.0]), Fmi2Status::Error);
     assert_eq!(i.set_real(&[K.number()], &[10.0]), Fmi2Status::Ok);
+}
+
+#[test]
+fn an_unavailable_status_is_discarded_and_logged_as_a_discard() {
+    let mut i = initialized();
+    let mut out = Fmi2Status::Ok;
+    assert_eq!(i.get_status(0, Some(&mut out)), Fmi2Status::Discard);
+    let last = i.log.captured.borrow().last().map(|m| (m.0, m.1));
+    assert_eq!(last, Some((Fmi2Status::Discard, "logStatusDiscard")));
+    assert_eq!(
+        i.do_step(0.0, 0.1),
+        Fmi2Status::Ok,
+        "a discard leaves the instance usable"
+    );
 }
 
 #[test]
