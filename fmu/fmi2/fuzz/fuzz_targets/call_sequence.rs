@@ -1,5 +1,5 @@
 //! Random sequences of FMI calls with random arguments on one BicycleLPV
-//! instance, through the safe `fmi2::Instance` API (the C layer above it only
+//! instance, co-simulation or Model Exchange, through the safe `fmi2::Instance` API (the C layer above it only
 //! converts pointers and catches panics).
 //!
 //! After every call:
@@ -28,7 +28,7 @@ use arbitrary::Arbitrary;
 use bicycle::Bicycle;
 use fmi2::snapshot::Snapshot;
 use fmi2::{Fmi2Status, FmuStateHandle, Instance, State};
-use fmi2_fuzz::{assert_recovers_after_reset, bytes, free, info, instance, serialized};
+use fmi2_fuzz::{assert_recovers_after_reset, bytes, free, info, instance_for, serialized};
 use libfuzzer_sys::fuzz_target;
 
 /// The values that break careless numerical or bookkeeping code.
@@ -143,6 +143,18 @@ enum Call {
         slot: u8,
         len: u16,
     },
+    // Model Exchange (refused by a co-simulation instance).
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime(Real),
+    SetContinuousStates(Vec<Real>),
+    /// `fmi2GetContinuousStates` into an array of this length.
+    GetContinuousStates(u8),
+    GetDerivatives(u8),
+    GetNominalsOfContinuousStates(u8),
+    GetEventIndicators(u8),
 }
 
 /// Where the sequence starts: most interesting calls need an initialized
@@ -155,6 +167,8 @@ enum Start {
 
 #[derive(Arbitrary, Debug)]
 struct Input {
+    /// Instantiated for Model Exchange rather than co-simulation.
+    model_exchange: bool,
     start: Start,
     calls: Vec<Call>,
 }
@@ -172,7 +186,11 @@ fuzz_target!(|input: Input| {
         ],
     };
     calls.extend(input.calls.into_iter().take(MAX_CALLS));
-    let mut instance = instance();
+    let mut instance = instance_for(if input.model_exchange {
+        fmi2::abi::FMI2_MODEL_EXCHANGE
+    } else {
+        fmi2::abi::FMI2_CO_SIMULATION
+    });
     let mut saved: Vec<FmuStateHandle> = Vec::new();
     for call in &calls {
         let before = instance.snapshot();
@@ -354,6 +372,55 @@ fn apply(
             }
             status
         }
+        Call::EnterEventMode => instance.enter_event_mode(),
+        Call::NewDiscreteStates => {
+            let mut info = fmi2::abi::Fmi2EventInfo::default();
+            let status = instance.new_discrete_states(Some(&mut info));
+            if status == Fmi2Status::Ok {
+                assert_eq!(info.new_discrete_states_needed, 0, "no discrete states");
+            }
+            status
+        }
+        Call::EnterContinuousTimeMode => instance.enter_continuous_time_mode(),
+        Call::CompletedIntegratorStep => match instance.completed_integrator_step() {
+            Ok(flags) => {
+                assert_eq!(flags, (false, false), "no events, no termination");
+                Fmi2Status::Ok
+            }
+            Err(status) => status,
+        },
+        Call::SetTime(t) => instance.set_time(t.get()),
+        Call::SetContinuousStates(x) => {
+            let x: Vec<f64> = x.iter().map(|r| r.get()).collect();
+            let status = instance.set_continuous_states(&x);
+            if status == Fmi2Status::Ok {
+                let mut back = vec![0.0; x.len()];
+                assert_eq!(instance.get_continuous_states(&mut back), Fmi2Status::Ok);
+                assert_eq!(
+                    back.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    "the states set are the states read"
+                );
+            }
+            status
+        }
+        Call::GetContinuousStates(n) => {
+            instance.get_continuous_states(&mut vec![0.0; usize::from(*n)])
+        }
+        Call::GetDerivatives(n) => {
+            let mut dx = vec![0.0; usize::from(*n)];
+            let status = instance.get_derivatives(&mut dx);
+            if status == Fmi2Status::Ok {
+                assert!(dx.iter().all(|d| d.is_finite()), "derivatives {dx:?}");
+            }
+            status
+        }
+        Call::GetNominalsOfContinuousStates(n) => {
+            instance.get_nominals_of_continuous_states(&mut vec![0.0; usize::from(*n)])
+        }
+        Call::GetEventIndicators(n) => {
+            instance.get_event_indicators(&mut vec![0.0; usize::from(*n)])
+        }
         Call::DeserializeTruncated { slot, len } => {
             let Some(handle) = pick(saved, *slot) else {
                 return Fmi2Status::Ok;
@@ -435,7 +502,8 @@ fn check(instance: &Instance<Bicycle>, before: &Snapshot, call: &Call, status: F
             before.time,
             after.time
         ),
-        Call::Reset | Call::SetupExperiment { .. } | Call::SetFmuState(_) => {}
+        // An integrator may set any time, also back to retry a step.
+        Call::Reset | Call::SetupExperiment { .. } | Call::SetFmuState(_) | Call::SetTime(_) => {}
         _ => assert_eq!(
             after.time.to_bits(),
             before.time.to_bits(),
@@ -452,6 +520,12 @@ fn check(instance: &Instance<Bicycle>, before: &Snapshot, call: &Call, status: F
             | Call::DeserializeCorrupted { .. }
             | Call::DeserializeTruncated { .. }
             | Call::SetDebugLogging { .. }
+            | Call::NewDiscreteStates
+            | Call::CompletedIntegratorStep
+            | Call::GetContinuousStates(_)
+            | Call::GetDerivatives(_)
+            | Call::GetNominalsOfContinuousStates(_)
+            | Call::GetEventIndicators(_)
     );
     if reads_only {
         assert_eq!(

@@ -16,9 +16,14 @@ pub fn info() -> InfoRef {
     }
 }
 
-/// A fresh instance, in state *instantiated*. No logger: messages are still
-/// formatted by the refusing code, but go nowhere.
+/// A fresh co-simulation instance, in state *instantiated*. No logger: messages
+/// are still formatted by the refusing code, but go nowhere.
 pub fn instance() -> Box<Instance<Bicycle>> {
+    instance_for(FMI2_CO_SIMULATION)
+}
+
+/// A fresh instance for `fmu_type` (co-simulation or Model Exchange).
+pub fn instance_for(fmu_type: fmi2::abi::Fmi2Type) -> Box<Instance<Bicycle>> {
     let callbacks = Fmi2CallbackFunctions {
         logger: None,
         allocate_memory: None,
@@ -29,7 +34,7 @@ pub fn instance() -> Box<Instance<Bicycle>> {
     let info = info();
     let args = InstantiateArgs {
         instance_name: Some("fuzz"),
-        fmu_type: FMI2_CO_SIMULATION,
+        fmu_type,
         guid: Some(&info.guid),
         resource_location: None,
         callbacks: Some(callbacks),
@@ -108,6 +113,16 @@ pub fn assert_recovers_after_reset(instance: &mut Instance<Bicycle>) {
     assert_eq!(instance.setup_experiment(0.0, None), Fmi2Status::Ok);
     assert_eq!(instance.enter_initialization_mode(), Fmi2Status::Ok);
     assert_eq!(instance.exit_initialization_mode(), Fmi2Status::Ok);
+    if instance.state() == State::EventMode {
+        // Model Exchange: one integrator step's worth of calls.
+        assert_eq!(instance.enter_continuous_time_mode(), Fmi2Status::Ok);
+        let (mut x, mut dx) = ([0.0; 4], [0.0; 4]);
+        assert_eq!(instance.get_continuous_states(&mut x), Fmi2Status::Ok);
+        assert_eq!(instance.set_time(0.01), Fmi2Status::Ok);
+        assert_eq!(instance.set_continuous_states(&x), Fmi2Status::Ok);
+        assert_eq!(instance.get_derivatives(&mut dx), Fmi2Status::Ok);
+        return;
+    }
     for k in 0..3 {
         assert_eq!(
             instance.do_step(f64::from(k) * 0.01, 0.01),
