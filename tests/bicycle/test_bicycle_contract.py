@@ -23,6 +23,11 @@ CONTRACT_VARIABLES = {
     "delta_0": ("parameter", "fixed", "exact", 0.0, "rad", "deg"),
     "phi_dot_0": ("parameter", "fixed", "exact", 0.0, "rad/s", "deg/s"),
     "delta_dot_0": ("parameter", "fixed", "exact", 0.0, "rad/s", "deg/s"),
+    # Model Exchange: the state derivatives.
+    "der(phi)": ("local", "continuous", "calculated", None, "rad/s", ANY),
+    "der(delta)": ("local", "continuous", "calculated", None, "rad/s", ANY),
+    "der(phi_dot)": ("local", "continuous", "calculated", None, "rad/s2", ANY),
+    "der(delta_dot)": ("local", "continuous", "calculated", None, "rad/s2", ANY),
 }
 
 

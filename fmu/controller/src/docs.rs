@@ -35,6 +35,10 @@ the sample period is honoured with a warning (the inputs are held over it).</p>
 <p>Outside the verified range [{lo}, {hi}] m/s the gains of the nearest end are held,
 <code>in_schedule</code> is false, and a warning is logged once per excursion.
 <code>enabled = false</code> commands zero torque.</p>
+<p><b>Co-Simulation only.</b> The controller is sampled: its command changes at sample instants
+only, which is what a co-simulation step expresses; as a Model Exchange FMU it would need time
+events and discrete states for the same thing. <code>fmi2Instantiate</code> with
+<code>fmi2ModelExchange</code> returns NULL and logs why.</p>
 <h2>Embedded schedule</h2>
 <p>{n} grid points, v in [{lo}, {hi}] m/s; synthesis settings: {SETTINGS}.
 Schedule file SHA-256: <code>{SHA256}</code>.</p>
