@@ -76,3 +76,86 @@ def test_euler_converges_to_the_exact_solution_at_first_order(fmu_path):
         print(f"Model Exchange, Euler h = {h:g} s: max |x - exact| / max |x| = {errors[h]:.2e} over 2 s")
     assert errors[1e-3] < 5e-2
     assert errors[2e-3] / errors[1e-3] == pytest.approx(2.0, rel=0.1)
+
+
+# --------------------------------------------------------------------------- the ME state machine, through the C ABI
+
+
+@pytest.fixture
+def me_instance(bicycle_fmu):
+    """BicycleLPV instantiated for Model Exchange (fmpy's FMU2Model), in continuous-time mode."""
+    from fmpy.fmi2 import FMU2Model
+
+    from riderless.fmu_log import FmuLog
+    from support.driver import unique_instance_name
+
+    md = bicycle_fmu.model_description
+    fmu = FMU2Model(guid=md.guid, unzipDirectory=str(bicycle_fmu.unzipdir),
+                    modelIdentifier=md.modelExchange.modelIdentifier, instanceName=unique_instance_name("me"))
+    fmu.instantiate(callbacks=FmuLog.callbacks)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu.setupExperiment(startTime=0.0)
+    fmu.setReal([vr[n] for n in X0], list(X0.values()))
+    fmu.setReal([vr["v"]], [V])
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.newDiscreteStates()
+    fmu.enterContinuousTimeMode()
+    yield fmu, vr
+    fmu.freeInstance()
+    fmu.freeLibrary()
+
+
+def raw_me(fmu, name, argtypes, *args):
+    from ctypes import c_int, c_void_p
+
+    function = getattr(fmu.dll, name)
+    function.argtypes = [c_void_p, *argtypes]
+    function.restype = c_int
+    return function(fmu.component, *args)
+
+
+def test_model_exchange_calls_follow_the_state_table_and_refusals_change_nothing(me_instance):
+    from ctypes import c_double, c_int, c_size_t, c_void_p
+
+    fmu, vr = me_instance
+
+    def states():
+        x = (c_double * 4)()
+        fmu.getContinuousStates(x, 4)
+        return np.array(x)
+
+    x0 = np.array(list(X0.values()))
+    assert np.array_equal(states(), x0), "the states from phi_0 ... in continuous-time mode"
+    dx = (c_double * 4)()
+    fmu.getDerivatives(dx, 4)
+    dx = np.array(dx)
+    assert np.allclose(dx, exact_derivative(x0, T_DELTA=0.0, T_PHI=0.0), rtol=0, atol=1e-15)
+    saved = fmu.getFMUstate()
+    before = bytes(fmu.serializeFMUstate(saved))
+    three = (c_double * 3)(0.0, 0.0, 0.0)
+    # Wrong length, a co-simulation call, and event indicators that do not exist: refused.
+    assert raw_me(fmu, "fmi2SetContinuousStates", [c_void_p, c_size_t], three, 3) == 3
+    assert raw_me(fmu, "fmi2DoStep", [c_double, c_double, c_int], 0.0, 0.01, 1) == 3
+    assert raw_me(fmu, "fmi2GetEventIndicators", [c_void_p, c_size_t], three, 1) == 3
+    probe = fmu.getFMUstate()
+    assert bytes(fmu.serializeFMUstate(probe)) == before, "the refused calls changed the instance"
+    fmu.freeFMUstate(probe)
+    # An integrator step: time, states, derivatives; then the saved state comes back.
+    fmu.setTime(0.5)
+    fmu.setContinuousStates((c_double * 4)(0.1, 0.2, -0.3, 0.4), 4)
+    enter_event, terminate = fmu.completedIntegratorStep()
+    assert (enter_event, terminate) == (0, 0)
+    fmu.setFMUstate(saved)
+    assert np.array_equal(states(), x0)
+    fmu.freeFMUstate(saved)
+    # Continuous states may be set in continuous-time mode only.
+    fmu.enterEventMode()
+    assert raw_me(fmu, "fmi2SetContinuousStates", [c_void_p, c_size_t], (c_double * 4)(), 4) == 3
+    fmu.terminate()
+
+
+def exact_derivative(x, T_DELTA, T_PHI):
+    from riderless.plant import a_matrix, b_matrix, e_matrix
+
+    return a_matrix(V) @ x + b_matrix() * T_DELTA + e_matrix() * T_PHI
