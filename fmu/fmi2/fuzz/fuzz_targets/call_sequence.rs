@@ -473,11 +473,27 @@ fn check(instance: &Instance<Bicycle>, before: &Snapshot, call: &Call, status: F
         "{call:?} left time at {}",
         after.time
     );
+    // Finite inputs may still overflow x' = A(v) x + B T_delta + E T_phi (T_delta =
+    // -1.8e308, found by this target): only the der(...) variables may then leave the
+    // finite numbers, and fmi2GetDerivatives refuses to hand them out.
+    let derivatives = &info().derivatives;
+    let non_finite: Vec<usize> = (0..after.values.reals().len())
+        .filter(|&vr| !after.values.reals()[vr].is_finite())
+        .collect();
     assert!(
-        after.values.reals().iter().all(|x| x.is_finite()),
+        non_finite
+            .iter()
+            .all(|&vr| derivatives.contains(&(vr as u32))),
         "{call:?} left a non-finite Real: {:?}",
         after.values.reals()
     );
+    if !non_finite.is_empty() && instance.state() == State::ContinuousTimeMode {
+        assert_eq!(
+            instance.get_derivatives(&mut [0.0; 4]),
+            Fmi2Status::Error,
+            "non-finite derivatives handed out"
+        );
+    }
 
     if status == Fmi2Status::Error {
         let model_failed = matches!(call, Call::DoStep { .. } | Call::ExitInitializationMode)
