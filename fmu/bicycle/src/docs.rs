@@ -54,8 +54,17 @@ solution <code>x(t+h) = &Phi; x(t) + &Gamma; [T_delta, T_phi]&#7488;</code> with
 The pair is cached while <code>v</code> and <code>h</code> stay the same. There is no
 solver tolerance: the result is exact to rounding for any step size, and the step size
 may change from one step to the next.</p>
-<p>The speed <code>v</code> is an input held over the step like the torques. Open loop the
-bicycle is unstable below about 3.3 m/s (weave) and above about 4.0 m/s (capsize).</p>"#,
+<p>The speed <code>v</code> is an input held over the step like the torques, declared in
+[0, 10] m/s (the model linearizes forward riding). Open loop the bicycle is unstable below
+about 3.3 m/s (weave) and above about 4.0 m/s (capsize).</p>
+<h2>Initial state</h2>
+<p>The outputs <code>phi</code>, <code>delta</code>, <code>phi_dot</code>, <code>delta_dot</code>
+are the state, calculated at initialization from the fixed parameters <code>phi_0</code>,
+<code>delta_0</code>, <code>phi_dot_0</code>, <code>delta_dot_0</code> (start 0).</p>
+<h2>Model Exchange</h2>
+<p>The same file offers Model Exchange: the importer integrates the continuous states
+<code>x</code> from <code>der(phi)</code> &hellip; <code>der(delta_dot)</code> =
+<code>A(v) x + B T_delta + E T_phi</code>; there are no event indicators.</p>"#,
         row(0),
         row(1),
         e3 = inverse_mass_11(),
