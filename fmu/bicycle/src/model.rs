@@ -3,9 +3,10 @@
 use fmi2::{Logger, Model, ModelError, Values};
 use lpv::bicycle::{parameter_name, Canonical, FirstOrder, MATRICES};
 use lpv::discretization::Discretization;
+use lpv::plant;
 use model_description::{
-    units, Causality as C, DefaultExperiment, Initial, ModelDescription, RealRef, ScalarVariable,
-    Variability as V,
+    units, Causality as C, DefaultExperiment, DependencyKind as D, Initial, ModelDescription,
+    RealRef, ScalarVariable, Variability as V,
 };
 use nalgebra::{Matrix2, Matrix4x2, Vector2, Vector4};
 
@@ -46,10 +47,30 @@ pub mod vr {
     pub const STATE: [RealRef; 4] = [PHI, DELTA, PHI_DOT, DELTA_DOT];
     /// The inputs `u = [T_delta, T_phi]`, in the order of the columns of `[B E]`.
     pub const TORQUES: [RealRef; 2] = [T_DELTA, T_PHI];
+    /// Parameter: initial roll angle `phi_0` (rad).
+    pub const PHI_0: RealRef = RealRef::new(7);
+    /// Parameter: initial steer angle `delta_0` (rad).
+    pub const DELTA_0: RealRef = RealRef::new(8);
+    /// Parameter: initial roll rate `phi_dot_0` (rad/s).
+    pub const PHI_DOT_0: RealRef = RealRef::new(9);
+    /// Parameter: initial steer rate `delta_dot_0` (rad/s).
+    pub const DELTA_DOT_0: RealRef = RealRef::new(10);
+    /// The initial state `x(0)`, in the order of [`STATE`].
+    pub const INITIAL_STATE: [RealRef; 4] = [PHI_0, DELTA_0, PHI_DOT_0, DELTA_DOT_0];
+    /// Model Exchange: `der(phi)` (rad/s).
+    pub const DER_PHI: RealRef = RealRef::new(11);
+    /// Model Exchange: `der(delta)` (rad/s).
+    pub const DER_DELTA: RealRef = RealRef::new(12);
+    /// Model Exchange: `der(phi_dot)` (rad/s2).
+    pub const DER_PHI_DOT: RealRef = RealRef::new(13);
+    /// Model Exchange: `der(delta_dot)` (rad/s2).
+    pub const DER_DELTA_DOT: RealRef = RealRef::new(14);
+    /// `x'`, in the order of [`STATE`].
+    pub const DERIVATIVES: [RealRef; 4] = [DER_PHI, DER_DELTA, DER_PHI_DOT, DER_DELTA_DOT];
     /// The first of the canonical matrices' 16 entries ([`lpv::bicycle::MATRICES`] order,
     /// each row by row); gravity `g` follows them.
-    const FIRST_MATRIX_ENTRY: u32 = 7;
-    /// Parameter: entry `(i, j)` (0-based) of canonical matrix `k` of [`super::MATRICES`].
+    const FIRST_MATRIX_ENTRY: u32 = 15;
+    /// Parameter: entry `(i, j)` (0-based) of canonical matrix `k` of [`lpv::bicycle::MATRICES`].
     pub const fn matrix_entry(k: usize, i: usize, j: usize) -> RealRef {
         RealRef::new(FIRST_MATRIX_ENTRY + (4 * k + 2 * i + j) as u32)
     }
@@ -61,6 +82,21 @@ pub mod vr {
 fn packaged_entry(k: usize, i: usize, j: usize) -> f64 {
     let c = &packaged::CANONICAL;
     [&c.m, &c.c1, &c.k0, &c.k2][k][(i, j)]
+}
+
+/// The canonical matrices as the parameters hold them.
+fn canonical_of(values: &Values) -> Canonical {
+    let matrix = |k: usize| {
+        let e = |i, j| values[vr::matrix_entry(k, i, j)];
+        Matrix2::new(e(0, 0), e(0, 1), e(1, 0), e(1, 1))
+    };
+    Canonical {
+        m: matrix(0),
+        c1: matrix(1),
+        k0: matrix(2),
+        k2: matrix(3),
+        g: values[vr::G],
+    }
 }
 
 /// The bicycle the parameters describe, in both forms.
@@ -76,17 +112,7 @@ fn bicycle_of(values: &Values) -> Result<(Canonical, FirstOrder), ModelError> {
             }
         }
     }
-    let matrix = |k: usize| {
-        let e = |i, j| values[vr::matrix_entry(k, i, j)];
-        Matrix2::new(e(0, 0), e(0, 1), e(1, 0), e(1, 1))
-    };
-    let canonical = Canonical {
-        m: matrix(0),
-        c1: matrix(1),
-        k0: matrix(2),
-        k2: matrix(3),
-        g: values[vr::G],
-    };
+    let canonical = canonical_of(values);
     // The packaged bicycle keeps its own first-order form: for the paper's bicycle
     // that is the printed A(v), B, which the canonical round trip reproduces only
     // to about 1e-13.
@@ -111,17 +137,45 @@ fn variables() -> Vec<ScalarVariable> {
             .unit(unit, None)
             .description(what)
     };
-    // States are outputs with initial=exact so that importers set the initial
-    // state through them; no output depends directly on an input.
+    // States are outputs calculated from the initial-state parameters: importers
+    // that set only inputs and parameters (libcosim, the FMU Compliance Checker,
+    // fmucontainer) can choose x(0). No output depends directly on an input.
     let state = |name: &str, vr: RealRef, unit: &str, display: &str, what: &str| {
         ScalarVariable::real(name, vr)
             .causality(C::Output)
             .variability(V::Continuous)
-            .initial(Initial::Exact)
-            .start_real(0.0)
+            .initial(Initial::Calculated)
             .unit(unit, Some(display))
             .depends_on(&[])
             .description(what)
+    };
+    let initial = |name: &str, vr: RealRef, unit: &str, display: &str, what: &str| {
+        ScalarVariable::real(name, vr)
+            .causality(C::Parameter)
+            .variability(V::Fixed)
+            .start_real(0.0)
+            .unit(unit, Some(display))
+            .description(what)
+    };
+    // Model Exchange: x' = A(v) x + B T_delta + E T_phi, linear in x with
+    // coefficients that depend on v, constant ones on the torques.
+    let derivative = |state: &str, vr: RealRef, unit: &str| {
+        let x = ["phi", "delta", "phi_dot", "delta_dot"].map(|n| (n, D::Dependent));
+        let u = [
+            ("T_delta", D::Constant),
+            ("T_phi", D::Constant),
+            ("v", D::Dependent),
+        ];
+        ScalarVariable::real(&format!("der({state})"), vr)
+            .causality(C::Local)
+            .variability(V::Continuous)
+            .initial(Initial::Calculated)
+            .unit(unit, None)
+            .derivative_of(state)
+            .depends_on(&[x.as_slice(), &u].concat())
+            .description(&format!(
+                "Time derivative of {state}, A(v) x + B T_delta + E T_phi"
+            ))
     };
     // The bicycle's canonical matrices: fixed, so that an importer can change the
     // bicycle before initialization without rebuilding the FMU.
@@ -153,12 +207,21 @@ fn variables() -> Vec<ScalarVariable> {
             vr::V,
             "m/s",
             2.0,
-            "Forward speed, the scheduling parameter of A(v)",
-        ),
+            "Forward speed, the scheduling parameter of A(v); the model is a linearization for forward riding",
+        )
+        .range(Some(plant::SPEED_RANGE.0), Some(plant::SPEED_RANGE.1)),
         state("phi", vr::PHI, "rad", "deg", "Roll angle"),
         state("delta", vr::DELTA, "rad", "deg", "Steer angle"),
         state("phi_dot", vr::PHI_DOT, "rad/s", "deg/s", "Roll rate"),
         state("delta_dot", vr::DELTA_DOT, "rad/s", "deg/s", "Steer rate"),
+        initial("phi_0", vr::PHI_0, "rad", "deg", "Initial roll angle phi(0)"),
+        initial("delta_0", vr::DELTA_0, "rad", "deg", "Initial steer angle delta(0)"),
+        initial("phi_dot_0", vr::PHI_DOT_0, "rad/s", "deg/s", "Initial roll rate phi_dot(0)"),
+        initial("delta_dot_0", vr::DELTA_DOT_0, "rad/s", "deg/s", "Initial steer rate delta_dot(0)"),
+        derivative("phi", vr::DER_PHI, "rad/s"),
+        derivative("delta", vr::DER_DELTA, "rad/s"),
+        derivative("phi_dot", vr::DER_PHI_DOT, "rad/s2"),
+        derivative("delta_dot", vr::DER_DELTA_DOT, "rad/s2"),
     ];
     for (k, (matrix, unit, what)) in MATRICES.iter().enumerate() {
         for (i, j) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
@@ -202,12 +265,14 @@ pub fn description() -> ModelDescription {
         author: "riderless".into(),
         version: env!("CARGO_PKG_VERSION").into(),
         generation_tool: concat!("riderless ", env!("CARGO_PKG_VERSION")).into(),
+        model_exchange: Some(fmi2::model_exchange("BicycleLPV")),
         co_simulation: fmi2::co_simulation("BicycleLPV"),
         unit_definitions: units::definitions(&[
             units::N_M,
             units::M_PER_S,
             units::RAD,
             units::RAD_PER_S,
+            units::RAD_PER_S2,
             units::KG_M2,
             units::KG_M,
             units::KG,
@@ -231,38 +296,40 @@ struct Cached {
     discretization: Discretization,
 }
 
-/// BicycleLPV: the state lives in the output values; the model keeps the
-/// first-order form of the bicycle its parameters describe and caches the
-/// discretization, both derived data and not part of the FMU state.
+/// BicycleLPV: the state lives in the output values; the model keeps the bicycle
+/// its parameters describe (in both forms) and caches the discretization, derived
+/// data that are not part of the FMU state.
 #[derive(Clone, Debug)]
 pub struct Bicycle {
-    /// `None` after restoring an FMU state whose parameters describe no bicycle
-    /// (possible only before initialization checked them): stepping then fails.
-    first_order: Option<FirstOrder>,
+    /// The parameters' bicycle as last checked, and its first-order form.
+    bicycle: (Canonical, FirstOrder),
     cache: Option<Cached>,
 }
 
 impl Default for Bicycle {
     fn default() -> Self {
         Bicycle {
-            first_order: Some(packaged::FIRST_ORDER),
+            bicycle: (packaged::CANONICAL, packaged::FIRST_ORDER),
             cache: None,
         }
     }
 }
 
 impl Bicycle {
-    /// Steps with `first_order` from now on; the cached discretization was for another.
-    fn set_first_order(&mut self, first_order: Option<FirstOrder>) {
-        if first_order != self.first_order {
-            self.first_order = first_order;
+    /// The first-order form of the bicycle the parameters describe now. The fixed
+    /// parameters change only before initialization or with an FMU state, so this
+    /// is a comparison of 17 numbers except then.
+    fn plant(&mut self, values: &Values) -> Result<FirstOrder, ModelError> {
+        if canonical_of(values) != self.bicycle.0 {
+            self.bicycle = bicycle_of(values)?;
             self.cache = None;
         }
+        Ok(self.bicycle.1)
     }
 
     /// The discretization of `plant` (the model's own) for speed `v` and step `h`,
-    /// recomputed only when either changes; `None` when `A(v) h` is too large to exponentiate (see
-    /// [`lpv::discretization::MAX_EXPONENT_NORM`]).
+    /// recomputed only when either changes; `None` when `A(v) h` is too large to
+    /// exponentiate (see [`lpv::discretization::MAX_EXPONENT_NORM`]).
     fn discretization(&mut self, plant: &FirstOrder, v: f64, h: f64) -> Option<&Discretization> {
         let stale = !matches!(&self.cache, Some(c) if c.v == v && c.h == h);
         if stale {
@@ -285,15 +352,32 @@ impl Model for Bicycle {
         Bicycle::default()
     }
 
+    fn calculate_initial(&mut self, values: &mut Values) {
+        values.set_group(vr::STATE, values.group(vr::INITIAL_STATE));
+    }
+
     fn exit_initialization(
         &mut self,
         values: &mut Values,
         _time: f64,
         _log: &Logger,
     ) -> Result<(), ModelError> {
-        let (_, first_order) = bicycle_of(values)?;
-        self.set_first_order(Some(first_order));
-        Ok(())
+        self.plant(values).map(|_| ())
+    }
+
+    fn derivatives(&mut self, values: &mut Values) {
+        // Parameters that describe no bicycle give no derivatives: NaN, which
+        // fmi2GetDerivatives refuses (exitInitializationMode names the parameter).
+        let dx = match self.plant(values) {
+            Ok(plant) => {
+                let x = Vector4::from(values.group(vr::STATE));
+                plant.a(values[vr::V]) * x
+                    + plant.b() * values[vr::T_DELTA]
+                    + plant.e() * values[vr::T_PHI]
+            }
+            Err(_) => Vector4::repeat(f64::NAN),
+        };
+        values.set_group(vr::DERIVATIVES, dx.into());
     }
 
     fn do_step(
@@ -306,14 +390,7 @@ impl Model for Bicycle {
         let x = Vector4::from(values.group(vr::STATE));
         let u = Vector2::from(values.group(vr::TORQUES));
         let v = values[vr::V];
-        let plant = match self.first_order {
-            Some(plant) => plant,
-            None => {
-                return Err(bicycle_of(values).err().unwrap_or_else(|| {
-                    ModelError::error("the bicycle's parameters changed after initialization")
-                }))
-            }
-        };
+        let plant = self.plant(values)?;
         let Some(discretization) = self.discretization(&plant, v, h) else {
             return Err(ModelError::error(format!(
                 "cannot step from t = {time} with v = {v} and h = {h}: the matrix A(v)·h is beyond what the exact discretization can compute (1-norm above {:e})",
@@ -333,15 +410,9 @@ impl Model for Bicycle {
 
     fn save_state(&self, _out: &mut Vec<u8>) {}
 
-    fn restore_state(&mut self, bytes: &[u8], values: &Values) -> Option<()> {
-        if !bytes.is_empty() {
-            return None;
-        }
-        // The parameters come back with the values. Before initialization they may
-        // be half set (M_12 changed, M_21 not yet): exitInitializationMode checks
-        // them; a state saved after it holds checked ones.
-        self.set_first_order(bicycle_of(values).ok().map(|(_, f)| f));
-        Some(())
+    fn restore_state(&mut self, bytes: &[u8], _values: &Values) -> Option<()> {
+        // The parameters come back with the values; `plant` follows them.
+        bytes.is_empty().then_some(())
     }
 }
 
@@ -357,17 +428,167 @@ mod tests {
         i
     }
 
+    fn model_exchange() -> Box<Instance<Bicycle>> {
+        Instance::<Bicycle>::standalone_model_exchange("me").unwrap()
+    }
+
+    #[test]
+    fn model_exchange_runs_the_integrators_loop_on_the_derivatives_of_eq_2() {
+        let mut i = model_exchange();
+        let x0 = [0.02, -0.01, 0.1, 0.0];
+        assert_eq!(
+            i.set_real(&vr::INITIAL_STATE.map(RealRef::number), &x0),
+            Fmi2Status::Ok
+        );
+        assert_eq!(i.set_real(&[vr::V.number()], &[3.0]), Fmi2Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+        let mut x = [0.0; 4];
+        assert_eq!(i.get_continuous_states(&mut x), Fmi2Status::Ok);
+        assert_eq!(
+            x, x0,
+            "the states in initialization mode, from the parameters"
+        );
+        assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.state(), State::EventMode);
+        let mut info = fmi2::abi::Fmi2EventInfo::default();
+        assert_eq!(i.new_discrete_states(Some(&mut info)), Fmi2Status::Ok);
+        assert_eq!(info.new_discrete_states_needed, 0);
+        // Continuous states are set in continuous-time mode only.
+        assert_eq!(i.set_continuous_states(&x0), Fmi2Status::Error);
+        assert_eq!(i.enter_continuous_time_mode(), Fmi2Status::Ok);
+        assert_eq!(i.set_time(0.5), Fmi2Status::Ok);
+        let x1 = [0.1, 0.2, -0.3, 0.4];
+        assert_eq!(i.set_continuous_states(&x1), Fmi2Status::Ok);
+        assert_eq!(i.set_real(&[vr::T_DELTA.number()], &[0.5]), Fmi2Status::Ok);
+        let mut dx = [0.0; 4];
+        assert_eq!(i.get_derivatives(&mut dx), Fmi2Status::Ok);
+        let expected = plant::a_matrix(3.0) * Vector4::from(x1) + plant::b_matrix() * 0.5;
+        assert_eq!(
+            Vector4::from(dx),
+            expected,
+            "x' = A(v) x + B T_delta + E T_phi"
+        );
+        let mut der = [0.0; 4];
+        assert_eq!(
+            i.get_real(&vr::DERIVATIVES.map(RealRef::number), &mut der),
+            Fmi2Status::Ok
+        );
+        assert_eq!(der, dx, "the der(...) variables read the same");
+        assert_eq!(i.completed_integrator_step(), Ok((false, false)));
+        // Bad input: wrong lengths, non-finite states, co-simulation calls, event indicators.
+        assert_eq!(i.set_continuous_states(&x1[..3]), Fmi2Status::Error);
+        assert_eq!(i.get_derivatives(&mut dx[..2]), Fmi2Status::Error);
+        assert_eq!(
+            i.set_continuous_states(&[f64::NAN, 0.0, 0.0, 0.0]),
+            Fmi2Status::Error
+        );
+        assert_eq!(i.set_time(f64::INFINITY), Fmi2Status::Error);
+        assert_eq!(i.get_event_indicators(&mut []), Fmi2Status::Ok);
+        assert_eq!(i.get_event_indicators(&mut [0.0]), Fmi2Status::Error);
+        assert_eq!(i.do_step(0.5, 0.01), Fmi2Status::Error);
+        assert_eq!(
+            i.state(),
+            State::ContinuousTimeMode,
+            "refusals change nothing"
+        );
+        assert_eq!(i.get_continuous_states(&mut x), Fmi2Status::Ok);
+        assert_eq!(x, x1);
+        let mut nominal = [0.0; 4];
+        assert_eq!(
+            i.get_nominals_of_continuous_states(&mut nominal),
+            Fmi2Status::Ok
+        );
+        assert_eq!(nominal, [1.0; 4]);
+        assert_eq!(i.enter_event_mode(), Fmi2Status::Ok);
+        assert_eq!(i.terminate(), Fmi2Status::Ok);
+    }
+
+    #[test]
+    fn an_fmu_state_saved_in_continuous_time_mode_restores_there() {
+        let mut i = model_exchange();
+        assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.enter_continuous_time_mode(), Fmi2Status::Ok);
+        let x1 = [0.1, 0.2, -0.3, 0.4];
+        assert_eq!(i.set_continuous_states(&x1), Fmi2Status::Ok);
+        let mut slot = None;
+        assert_eq!(i.get_fmu_state(Some(&mut slot)), Fmi2Status::Ok);
+        assert_eq!(i.set_continuous_states(&[0.0; 4]), Fmi2Status::Ok);
+        assert_eq!(i.enter_event_mode(), Fmi2Status::Ok);
+        assert_eq!(i.set_fmu_state(slot), Fmi2Status::Ok);
+        assert_eq!(i.state(), State::ContinuousTimeMode);
+        let (mut x, mut dx) = ([0.0; 4], [0.0; 4]);
+        assert_eq!(i.get_continuous_states(&mut x), Fmi2Status::Ok);
+        assert_eq!(i.get_derivatives(&mut dx), Fmi2Status::Ok);
+        assert_eq!(x, x1);
+        assert_eq!(Vector4::from(dx), plant::a_matrix(2.0) * Vector4::from(x1));
+        // A co-simulation instance refuses a state from continuous-time mode.
+        let mut cs = initialized();
+        let mut bytes_slot = None;
+        let mut size = 0;
+        assert_eq!(
+            i.serialized_fmu_state_size(slot, Some(&mut size)),
+            Fmi2Status::Ok
+        );
+        let mut bytes = vec![0; size];
+        assert_eq!(
+            i.serialize_fmu_state(slot, Some(&mut bytes), size),
+            Fmi2Status::Ok
+        );
+        assert_eq!(
+            cs.deserialize_fmu_state(Some(&bytes), size, Some(&mut bytes_slot)),
+            Fmi2Status::Ok
+        );
+        assert_eq!(cs.set_fmu_state(bytes_slot), Fmi2Status::Error);
+        assert_eq!(cs.state(), State::StepComplete);
+    }
+
+    #[test]
+    fn the_initial_state_is_set_through_its_parameters_and_seen_in_initialization() {
+        let mut i = Instance::<Bicycle>::standalone("test").unwrap();
+        let x0 = [0.1, -0.2, 0.3, -0.4];
+        let params = vr::INITIAL_STATE.map(RealRef::number);
+        let states = vr::STATE.map(RealRef::number);
+        assert_eq!(
+            i.set_real(&states[..1], &[0.5]),
+            Fmi2Status::Error,
+            "outputs are calculated"
+        );
+        assert_eq!(i.set_real(&params, &x0), Fmi2Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+        let mut x = [f64::NAN; 4];
+        assert_eq!(i.get_real(&states, &mut x), Fmi2Status::Ok);
+        assert_eq!(x, x0, "calculated on entering initialization mode");
+        assert_eq!(i.set_real(&params[..1], &[0.7]), Fmi2Status::Ok);
+        assert_eq!(i.get_real(&states[..1], &mut x[..1]), Fmi2Status::Ok);
+        assert_eq!(x[0], 0.7, "and after each set in it");
+        assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.set_real(&params[..1], &[0.0]), Fmi2Status::Error, "fixed");
+    }
+
+    #[test]
+    fn speeds_outside_the_declared_range_are_refused_at_the_set() {
+        let mut i = initialized();
+        for v in [-0.5, 10.5] {
+            assert_eq!(i.set_real(&[vr::V.number()], &[v]), Fmi2Status::Error);
+        }
+        for v in [0.0, 10.0] {
+            assert_eq!(i.set_real(&[vr::V.number()], &[v]), Fmi2Status::Ok);
+            assert_eq!(i.do_step(i.time(), 0.01), Fmi2Status::Ok);
+        }
+    }
+
     #[test]
     fn a_step_too_large_to_discretize_fails_instead_of_hanging() {
         // Found by the deserialize fuzz target (an FMU state with v = -2.04e40);
-        // fmi2SetReal accepts the same speed, and doStep then never returned.
+        // fmi2SetReal accepted the same speed then, and doStep never returned. Now
+        // the speed is refused at the set, with the declared range.
         let mut i = initialized();
         assert_eq!(
             i.set_real(&[vr::V.number()], &[-2.0416942015256308e40]),
-            Fmi2Status::Ok
+            Fmi2Status::Error
         );
-        assert_eq!(i.do_step(0.0, 0.01), Fmi2Status::Error);
-        assert_eq!((i.state(), i.time()), (State::Error, 0.0));
+        assert_eq!(i.state(), State::StepComplete);
         let mut x = [f64::NAN; 4];
         let states = vr::STATE.map(RealRef::number);
         assert_eq!(i.get_real(&states, &mut x), Fmi2Status::Ok);
@@ -423,7 +644,7 @@ mod tests {
 
     fn instantiated_at_roll() -> Box<Instance<Bicycle>> {
         let mut i = Instance::<Bicycle>::standalone("test").unwrap();
-        assert_eq!(i.set_real(&[vr::PHI.number()], &[0.05]), Fmi2Status::Ok);
+        assert_eq!(i.set_real(&[vr::PHI_0.number()], &[0.05]), Fmi2Status::Ok);
         i
     }
 
@@ -452,7 +673,7 @@ mod tests {
         assert!(x[0].abs() < 0.05, "self-stable at 5 m/s: phi = {}", x[0]);
         // Reset goes back to the packaged bicycle.
         assert_eq!(i.reset(), Fmi2Status::Ok);
-        assert_eq!(i.set_real(&[vr::PHI.number()], &[0.05]), Fmi2Status::Ok);
+        assert_eq!(i.set_real(&[vr::PHI_0.number()], &[0.05]), Fmi2Status::Ok);
         assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
         assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
         assert_eq!(
@@ -462,7 +683,8 @@ mod tests {
     }
 
     fn start_values() -> Values {
-        let info = Bicycle::info().as_ref().unwrap();
+        let info = Bicycle::info();
+        let info = info.as_ref().unwrap();
         Values::start(&info.description, &info.table)
     }
 
@@ -504,5 +726,24 @@ mod tests {
         assert_eq!(i.set_fmu_state(slot), Fmi2Status::Ok);
         assert_eq!(run(&mut i, 5.0, 0.01, 50), x);
         assert_eq!(x, exact(&benchmark.first_order, 5.0, 0.01, 50));
+    }
+
+    #[test]
+    fn model_exchange_derivatives_are_those_of_the_parameters_bicycle() {
+        let benchmark = lpv::Bicycle::benchmark().unwrap();
+        let mut i = model_exchange();
+        set_bicycle(&mut i, &benchmark.canonical);
+        let x0 = [0.02, -0.01, 0.1, 0.0];
+        assert_eq!(
+            i.set_real(&vr::INITIAL_STATE.map(RealRef::number), &x0),
+            Fmi2Status::Ok
+        );
+        assert_eq!(i.set_real(&[vr::V.number()], &[3.0]), Fmi2Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+        let mut dx = [0.0; 4];
+        assert_eq!(i.get_derivatives(&mut dx), Fmi2Status::Ok);
+        let f = &benchmark.first_order;
+        assert_eq!(Vector4::from(dx), f.a(3.0) * Vector4::from(x0));
     }
 }

@@ -3,7 +3,8 @@
 use crate::error::LayerError;
 use crate::logging::Logger;
 use crate::values::{Table, Values};
-use model_description::{CoSimulation, ModelDescription};
+use model_description::{CoSimulation, ModelDescription, ModelExchange};
+use std::sync::{Arc, Mutex, PoisonError};
 
 /// The `CoSimulation` element of every model on this layer: its capability flags
 /// are facts about the layer (what `Instance` and `ffi` implement), stated once.
@@ -15,6 +16,22 @@ pub fn co_simulation(model_identifier: &str) -> CoSimulation {
         can_interpolate_inputs: false,
         max_output_derivative_order: 0,
         can_run_asynchronuously: false,
+        can_be_instantiated_only_once_per_process: false,
+        can_not_use_memory_management_functions: true,
+        can_get_and_set_fmu_state: true,
+        can_serialize_fmu_state: true,
+        provides_directional_derivative: false,
+    }
+}
+
+/// The `ModelExchange` element for a model that computes its state derivatives
+/// ([`Model::derivatives`]): the flags are facts about the layer, as for co-simulation.
+pub fn model_exchange(model_identifier: &str) -> ModelExchange {
+    ModelExchange {
+        model_identifier: model_identifier.to_owned(),
+        needs_execution_tool: false,
+        // There are no events: nothing happens at an integrator step.
+        completed_integrator_step_not_needed: true,
         can_be_instantiated_only_once_per_process: false,
         can_not_use_memory_management_functions: true,
         can_get_and_set_fmu_state: true,
@@ -42,7 +59,7 @@ impl ModelError {
     }
 }
 
-/// Everything the layer derives once per process from a model's description.
+/// Everything the layer derives from a model's description, shared by its live instances.
 #[derive(Debug)]
 pub struct ModelInfo {
     /// The validated description.
@@ -51,6 +68,11 @@ pub struct ModelInfo {
     pub guid: String,
     /// Per-base-type value-reference tables, for get/set dispatch.
     pub table: Table,
+    /// Model Exchange: the Real value references of the continuous states `x`, in
+    /// the order of `ModelStructure/Derivatives` (empty for co-simulation only).
+    pub states: Vec<u32>,
+    /// The Real value references of their derivatives, in the same order.
+    pub derivatives: Vec<u32>,
 }
 
 impl ModelInfo {
@@ -58,10 +80,23 @@ impl ModelInfo {
     pub fn new(description: ModelDescription) -> Result<ModelInfo, LayerError> {
         let guid = description.guid()?;
         let table = Table::new(&description)?;
+        let reference = |index: usize| description.variables[index - 1].value_reference;
+        let states = description
+            .state_indices()
+            .into_iter()
+            .map(reference)
+            .collect();
+        let derivatives = description
+            .derivative_indices()
+            .into_iter()
+            .map(reference)
+            .collect();
         Ok(ModelInfo {
             description,
             guid,
             table,
+            states,
+            derivatives,
         })
     }
 }
@@ -71,11 +106,19 @@ impl ModelInfo {
 /// The layer owns the variable values ([`Values`], indexed by value reference)
 /// and does all FMI bookkeeping; the model only computes.
 pub trait Model: Sized + Send + 'static {
-    /// The process-wide description of the model, built once (see [`model_info!`](crate::model_info)).
-    fn info() -> &'static Result<ModelInfo, LayerError>;
+    /// The model's description, shared by its live instances and freed with the
+    /// last of them (see [`model_info!`](crate::model_info) and [`SharedInfo`]).
+    fn info() -> Result<InfoRef, LayerError>;
 
     /// A model at its start values, at instantiation and after `fmi2Reset`.
     fn new(values: &Values) -> Self;
+
+    /// Computes the values with `initial="calculated"` that follow from the
+    /// parameters and start values (the initial state from its parameters): on
+    /// entering Initialization Mode, after every set in it and before
+    /// [`Model::exit_initialization`], so that a get in Initialization Mode sees
+    /// them. Nothing by default.
+    fn calculate_initial(&mut self, _values: &mut Values) {}
 
     /// Called by `fmi2ExitInitializationMode` with the values the importer set:
     /// compute calculated outputs and check parameters. Nothing by default, for
@@ -104,6 +147,12 @@ pub trait Model: Sized + Send + 'static {
     /// that a get right after the set sees them (direct feedthrough).
     fn values_set(&mut self, _values: &mut Values, _time: f64, _log: &Logger) {}
 
+    /// Model Exchange: writes the state derivatives (the variables declared
+    /// `derivative_of` a state) into `values`, for the states, inputs and
+    /// parameters in it. Called whenever one of them may have changed. Nothing
+    /// by default, for a model without `ModelExchange`.
+    fn derivatives(&mut self, _values: &mut Values) {}
+
     /// The model's own state beyond `values`, appended as plain bytes (FMU state).
     fn save_state(&self, out: &mut Vec<u8>);
 
@@ -111,15 +160,131 @@ pub trait Model: Sized + Send + 'static {
     fn restore_state(&mut self, bytes: &[u8], values: &Values) -> Option<()>;
 }
 
-/// Implements [`Model::info`]: builds the [`ModelInfo`] from `$description` once per process.
+/// The [`ModelInfo`] of one model, shared by its live instances.
+///
+/// Built by the first instance and freed by the last: an importer that loads the
+/// library, instantiates, frees and unloads it (fmpy's `simulate_fmu`, on every
+/// call) leaves nothing behind, where a description built once into a
+/// process-wide cell would be lost on every `dlclose`. (A [`std::sync::Weak`]
+/// in the cell would not do: it keeps the `Arc`'s allocation.) The price is that
+/// a load whose instances never overlap builds the description for each of them.
+#[derive(Debug)]
+pub struct SharedInfo(Mutex<Option<Arc<ModelInfo>>>);
+
+impl SharedInfo {
+    /// Nothing built yet (usable in a `static`: allocates nothing).
+    pub const fn new() -> SharedInfo {
+        SharedInfo(Mutex::new(None))
+    }
+
+    /// The live instances' [`ModelInfo`], or a new one built from `description()`
+    /// if there is none.
+    pub fn get(
+        &'static self,
+        description: impl FnOnce() -> ModelDescription,
+    ) -> Result<InfoRef, LayerError> {
+        let mut slot = self.lock();
+        let info = match &*slot {
+            Some(info) => Arc::clone(info),
+            None => {
+                let info = Arc::new(ModelInfo::new(description())?);
+                *slot = Some(Arc::clone(&info));
+                info
+            }
+        };
+        Ok(InfoRef { info, home: self })
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Option<Arc<ModelInfo>>> {
+        // A panic while building leaves the slot as it was: the lock is still good.
+        self.0.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Whether a [`ModelInfo`] is built (for tests).
+    pub fn is_built(&self) -> bool {
+        self.lock().is_some()
+    }
+}
+
+impl Default for SharedInfo {
+    fn default() -> Self {
+        SharedInfo::new()
+    }
+}
+
+/// One holder's share of a [`SharedInfo`]; the last one dropped frees the [`ModelInfo`].
+#[derive(Debug)]
+pub struct InfoRef {
+    info: Arc<ModelInfo>,
+    home: &'static SharedInfo,
+}
+
+impl std::ops::Deref for InfoRef {
+    type Target = ModelInfo;
+    fn deref(&self) -> &ModelInfo {
+        &self.info
+    }
+}
+
+impl Drop for InfoRef {
+    fn drop(&mut self) {
+        let mut slot = self.home.lock();
+        // Under the lock no other holder can appear: the slot's and this one are
+        // the last two references when the count is 2.
+        if Arc::strong_count(&self.info) == 2 {
+            *slot = None;
+        }
+    }
+}
+
+/// Implements [`Model::info`]: the [`ModelInfo`] built from `$description`,
+/// shared by the live instances ([`SharedInfo`]).
 #[macro_export]
 macro_rules! model_info {
     ($description:expr) => {
-        fn info() -> &'static ::std::result::Result<$crate::ModelInfo, $crate::LayerError> {
-            static INFO: ::std::sync::OnceLock<
-                ::std::result::Result<$crate::ModelInfo, $crate::LayerError>,
-            > = ::std::sync::OnceLock::new();
-            INFO.get_or_init(|| $crate::ModelInfo::new($description))
+        fn info() -> ::std::result::Result<$crate::model::InfoRef, $crate::LayerError> {
+            static INFO: $crate::model::SharedInfo = $crate::model::SharedInfo::new();
+            INFO.get(|| $description)
         }
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shared_info_lives_as_long_as_its_last_holder() {
+        static SHARED: SharedInfo = SharedInfo::new();
+        let mut builds = 0;
+        let mut build = || {
+            builds += 1;
+            crate::testing::description("Shared")
+        };
+        let a = SHARED.get(&mut build).unwrap();
+        let b = SHARED.get(&mut build).unwrap();
+        assert!(
+            Arc::ptr_eq(&a.info, &b.info),
+            "live holders share one description"
+        );
+        drop(a);
+        assert!(SHARED.is_built(), "still held by b");
+        drop(b);
+        assert!(!SHARED.is_built(), "freed with the last holder");
+        let _c = SHARED.get(&mut build).unwrap();
+        assert_eq!(builds, 2, "built again for the next holder");
+    }
+
+    #[test]
+    fn an_invalid_description_is_an_error_every_time() {
+        static SHARED: SharedInfo = SharedInfo::new();
+        let broken = || {
+            let mut d = crate::testing::description("Broken");
+            d.variables.clear();
+            d
+        };
+        assert!(SHARED.get(broken).is_err());
+        assert!(SHARED.get(broken).is_err());
+        assert!(!SHARED.is_built());
+    }
 }

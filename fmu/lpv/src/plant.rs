@@ -12,6 +12,15 @@ pub const STATES: usize = 4;
 
 pub use crate::bicycle::paper;
 
+/// The forward speeds (m/s) the model is declared for, `[min, max]` of the FMUs'
+/// `v`. The model linearizes the Whipple bicycle about upright forward riding:
+/// `v < 0` (riding backwards) is outside it, `v = 0` (standing) is its limit. Above
+/// 10 m/s (36 km/h) the assumptions it rests on (rolling without slip, no
+/// aerodynamic drag, rigid frame) stop being the dominant physics for an
+/// unridden bicycle, and the paper's experiments and the schedule (1 to 5 m/s)
+/// stay well inside.
+pub const SPEED_RANGE: (f64, f64) = (0.0, 10.0);
+
 /// `(M⁻¹)₁₁`, the one entry of `M⁻¹` the paper does not print.
 pub fn inverse_mass_11() -> f64 {
     paper::INVERSE_MASS_11

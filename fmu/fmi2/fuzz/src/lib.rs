@@ -6,19 +6,24 @@
 use bicycle::Bicycle;
 use fmi2::abi::{Fmi2CallbackFunctions, FMI2_CO_SIMULATION};
 use fmi2::snapshot::Snapshot;
-use fmi2::{Fmi2Status, FmuStateHandle, Instance, InstantiateArgs, Model, ModelInfo, State};
+use fmi2::{Fmi2Status, FmuStateHandle, InfoRef, Instance, InstantiateArgs, Model, State};
 
-/// BicycleLPV's process-wide description (GUID and value-reference table).
-pub fn info() -> &'static ModelInfo {
+/// BicycleLPV's description (GUID and value-reference table), shared with its live instances.
+pub fn info() -> InfoRef {
     match Bicycle::info() {
         Ok(info) => info,
         Err(why) => panic!("BicycleLPV's description is invalid: {why}"),
     }
 }
 
-/// A fresh instance, in state *instantiated*. No logger: messages are still
-/// formatted by the refusing code, but go nowhere.
+/// A fresh co-simulation instance, in state *instantiated*. No logger: messages
+/// are still formatted by the refusing code, but go nowhere.
 pub fn instance() -> Box<Instance<Bicycle>> {
+    instance_for(FMI2_CO_SIMULATION)
+}
+
+/// A fresh instance for `fmu_type` (co-simulation or Model Exchange).
+pub fn instance_for(fmu_type: fmi2::abi::Fmi2Type) -> Box<Instance<Bicycle>> {
     let callbacks = Fmi2CallbackFunctions {
         logger: None,
         allocate_memory: None,
@@ -26,10 +31,11 @@ pub fn instance() -> Box<Instance<Bicycle>> {
         step_finished: None,
         component_environment: std::ptr::null_mut(),
     };
+    let info = info();
     let args = InstantiateArgs {
         instance_name: Some("fuzz"),
-        fmu_type: FMI2_CO_SIMULATION,
-        guid: Some(&info().guid),
+        fmu_type,
+        guid: Some(&info.guid),
         resource_location: None,
         callbacks: Some(callbacks),
         logging_on: false,
@@ -77,7 +83,8 @@ pub fn free(instance: &mut Instance<Bicycle>, handle: FmuStateHandle) {
 /// format version, BicycleLPV's GUID, length, payload, FNV-1a checksum. Lets
 /// the fuzzer reach the payload parser, which a random checksum would hide.
 pub fn envelope(payload: &[u8]) -> Vec<u8> {
-    let guid = info().guid.as_bytes();
+    let info = info();
+    let guid = info.guid.as_bytes();
     let mut out = Vec::with_capacity(payload.len() + guid.len() + 40);
     out.extend(b"RDLSFMU\0");
     out.extend(fmi2::snapshot::FORMAT_VERSION.to_le_bytes());
@@ -95,7 +102,7 @@ pub fn envelope(payload: &[u8]) -> Vec<u8> {
 /// Whether an instance can be in `state` when `fmi2GetFMUstate` is called,
 /// i.e. whether a genuine FMU state can hold it.
 pub fn can_be_saved_in(state: State) -> bool {
-    fmi2::Function::GetFmuState.allowed_states().contains(state)
+    fmi2::Function::GetFmuState.saveable_in(state)
 }
 
 /// Steps a reset instance through a short normal run: an instance that came
@@ -106,6 +113,16 @@ pub fn assert_recovers_after_reset(instance: &mut Instance<Bicycle>) {
     assert_eq!(instance.setup_experiment(0.0, None), Fmi2Status::Ok);
     assert_eq!(instance.enter_initialization_mode(), Fmi2Status::Ok);
     assert_eq!(instance.exit_initialization_mode(), Fmi2Status::Ok);
+    if instance.state() == State::EventMode {
+        // Model Exchange: one integrator step's worth of calls.
+        assert_eq!(instance.enter_continuous_time_mode(), Fmi2Status::Ok);
+        let (mut x, mut dx) = ([0.0; 4], [0.0; 4]);
+        assert_eq!(instance.get_continuous_states(&mut x), Fmi2Status::Ok);
+        assert_eq!(instance.set_time(0.01), Fmi2Status::Ok);
+        assert_eq!(instance.set_continuous_states(&x), Fmi2Status::Ok);
+        assert_eq!(instance.get_derivatives(&mut dx), Fmi2Status::Ok);
+        return;
+    }
     for k in 0..3 {
         assert_eq!(
             instance.do_step(f64::from(k) * 0.01, 0.01),

@@ -19,9 +19,9 @@ fn y(i: &Instance<Integrator>) -> f64 {
 
 #[test]
 fn instantiate_refuses_bad_arguments() {
-    // The process-wide description lives for the process: no need to leak a copy.
-    let g: &'static str = &Integrator::info().as_ref().unwrap().guid;
-    let args = |name, kind, g: &'static str, cb| InstantiateArgs {
+    let info = Integrator::info().unwrap();
+    let g = info.guid.as_str();
+    let args = |name, kind, g, cb| InstantiateArgs {
         instance_name: name,
         fmu_type: kind,
         guid: Some(g),
@@ -202,12 +202,26 @@ fn ranges_are_enforced_on_set() {
     let mut i = testing::instance::<Integrator>();
     assert_eq!(i.set_real(&[K.number()], &[-1.0]), Fmi2Status::Error);
     assert!(
-        last_message(&i).contains("'k' must be >= 0, got -1"),
+        last_message(&i).contains("'k' must be in its declared range [0, 10], got -1"),
         "{}",
         last_message(&i)
     );
     assert_eq!(i.set_real(&[K.number()], &[11.0]), Fmi2Status::Error);
     assert_eq!(i.set_real(&[K.number()], &[10.0]), Fmi2Status::Ok);
+}
+
+#[test]
+fn an_unavailable_status_is_discarded_and_logged_as_a_discard() {
+    let mut i = initialized();
+    let mut out = Fmi2Status::Ok;
+    assert_eq!(i.get_status(0, Some(&mut out)), Fmi2Status::Discard);
+    let last = i.log.captured.borrow().last().map(|m| (m.0, m.1));
+    assert_eq!(last, Some((Fmi2Status::Discard, "logStatusDiscard")));
+    assert_eq!(
+        i.do_step(0.0, 0.1),
+        Fmi2Status::Ok,
+        "a discard leaves the instance usable"
+    );
 }
 
 #[test]
@@ -300,4 +314,52 @@ fn debug_logging_categories_switch_and_unknown_names_are_refused() {
     let before = i.log.captured.borrow().len();
     i.do_step(0.1, 0.1);
     assert_eq!(i.log.captured.borrow().len(), before, "all categories off");
+}
+
+fn with_stop(stop: f64) -> Box<Instance<Integrator>> {
+    let mut i = testing::instance::<Integrator>();
+    assert_eq!(i.setup_experiment(0.0, Some(stop)), Fmi2Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+    i
+}
+
+#[test]
+fn a_step_may_end_at_stop_time_and_at_its_summed_rounding() {
+    // The step that ends exactly at stopTime.
+    let mut i = with_stop(1.0);
+    assert_eq!(i.do_step(0.0, 0.5), Fmi2Status::Ok);
+    assert_eq!(i.do_step(0.5, 0.5), Fmi2Status::Ok);
+    assert_eq!(i.time(), 1.0);
+    // A master that adds 0.01 a hundred times ends 5 ulps past 1.0.
+    let mut i = with_stop(1.0);
+    let mut t = 0.0_f64;
+    for _ in 0..100 {
+        assert_eq!(i.do_step(t, 0.01), Fmi2Status::Ok, "at t = {t}");
+        t += 0.01;
+    }
+    assert_eq!(t, 1.0000000000000007, "the rounding this test is about");
+    assert_eq!(i.state(), State::StepComplete);
+}
+
+#[test]
+fn a_step_beyond_stop_time_is_an_error_naming_both_times() {
+    let mut i = with_stop(1.0);
+    assert_eq!(i.do_step(0.0, 1.0), Fmi2Status::Ok);
+    assert_eq!(i.do_step(1.0, 0.125), Fmi2Status::Error);
+    let msg = last_message(&i);
+    assert!(msg.contains("ends at 1.125 beyond stopTime 1"), "{msg}");
+    assert_eq!(i.time(), 1.0, "the refused step does not advance time");
+    // Just past the tolerance (1e-9 relative) is refused as well.
+    let mut i = with_stop(1.0);
+    assert_eq!(i.do_step(0.0, 1.0 + 2e-9), Fmi2Status::Error);
+    // Without a stop time nothing limits the steps; after reset the stop time is gone.
+    let mut i = initialized();
+    assert_eq!(i.do_step(0.0, 1e6), Fmi2Status::Ok);
+    let mut i = with_stop(0.0);
+    assert_eq!(i.do_step(0.0, 0.01), Fmi2Status::Error);
+    assert_eq!(i.reset(), Fmi2Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+    assert_eq!(i.do_step(0.0, 0.01), Fmi2Status::Ok);
 }
