@@ -1,21 +1,28 @@
 #!/usr/bin/env bash
 # The main job: the gain schedule, the FMUs, the SSP and the figures into dist/, with a summary.
-# Usage: bash packaging/build.sh [--dist DIR] [synthesis options, e.g. --rho 0.3 --omega-n 15]
+# Usage: bash packaging/build.sh [--dist DIR] [--platforms LIST] [synthesis options, e.g. --rho 0.3 --omega-n 15]
+# LIST: comma-separated from linux64, linux32, win64, win32, darwin64; the default is all.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Debian packages (BLAS/LAPACK for the synthesis) and the Python venv (for the figures).
+# Debian packages (BLAS/LAPACK for the synthesis) and the Python venv (for the figures, and zig).
 source packaging/env.sh
 riderless_debian_packages "${RIDERLESS_MAIN_JOB_PACKAGES[@]}"
 riderless_venv packaging/requirements.txt
 
 dist=dist
+platforms=all
 args=("$@")
 for ((i = 0; i < ${#args[@]}; i++)); do
     if [[ "${args[i]}" == "--dist" && $((i + 1)) -lt ${#args[@]} ]]; then
         dist="${args[i + 1]}"
     fi
+    if [[ "${args[i]}" == "--platforms" && $((i + 1)) -lt ${#args[@]} ]]; then
+        platforms="${args[i + 1]}"
+    fi
 done
+# The cross toolchains of the platforms asked for (Debian packages, rustup targets, cargo-zigbuild).
+riderless_cross_toolchains "$platforms"
 
 cargo run --release -p packaging -- "$@"
 for arg in "$@"; do

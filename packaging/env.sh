@@ -4,6 +4,7 @@
 #   source packaging/env.sh
 #   riderless_debian_packages "${RIDERLESS_MAIN_JOB_PACKAGES[@]}" [more packages]
 #   riderless_venv REQUIREMENTS [FILES IT INCLUDES]
+#   riderless_cross_toolchains PLATFORMS   (after riderless_venv: zig comes from the venv)
 #
 # The main job asks for its own packages and packaging/requirements.txt; tests/run.sh adds the
 # importers' and the test tools' packages and tests/requirements.txt (which includes
@@ -56,4 +57,38 @@ riderless_venv() {
             return
         fi
     done <<<"$wanted"
+}
+
+# The pinned cargo-zigbuild (zig as the linker: linux64 against glibc 2.17's symbols, darwin64).
+RIDERLESS_CARGO_ZIGBUILD_VERSION=0.24.0
+
+# What each FMU platform needs besides Rust: Debian's cross C toolchains and linkers, the
+# rustup target, and for the zig-linked platforms cargo-zigbuild (zig itself is the ziglang
+# package of packaging/requirements.txt, in .venv). PLATFORMS is build.sh's --platforms
+# value (comma-separated folder names, or all).
+riderless_cross_toolchains() {
+    local list="${1:-all}" platform packages=() targets=() target zig=0 have
+    [[ "$list" == all ]] && list=linux64,linux32,win64,win32,darwin64
+    for platform in ${list//,/ }; do
+        case "$platform" in
+            linux64) targets+=(x86_64-unknown-linux-gnu); zig=1 ;;
+            linux32) targets+=(i686-unknown-linux-gnu); packages+=(gcc-multilib) ;;
+            win64) targets+=(x86_64-pc-windows-gnu); packages+=(gcc-mingw-w64-x86-64) ;;
+            win32) targets+=(i686-pc-windows-gnu); packages+=(gcc-mingw-w64-i686) ;;
+            darwin64) targets+=(x86_64-apple-darwin); zig=1 ;;
+            *) ;; # the packaging binary names an unknown platform with the known ones
+        esac
+    done
+    ((${#packages[@]})) && riderless_debian_packages "${packages[@]}"
+    have="$(rustup target list --installed)"
+    for target in "${targets[@]}"; do
+        if ! grep -qxF "$target" <<<"$have"; then
+            env_step "rustup target add $target"
+            rustup target add "$target"
+        fi
+    done
+    if ((zig)) && [[ "$(cargo-zigbuild --version 2>/dev/null)" != *" $RIDERLESS_CARGO_ZIGBUILD_VERSION" ]]; then
+        env_step "installing cargo-zigbuild $RIDERLESS_CARGO_ZIGBUILD_VERSION"
+        cargo install --locked cargo-zigbuild --version "$RIDERLESS_CARGO_ZIGBUILD_VERSION"
+    fi
 }

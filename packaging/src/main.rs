@@ -2,18 +2,21 @@
 //! `cargo run --release -p packaging [-- options]`: the main job. Prepares the gain
 //! schedule, builds every FMU and the closed-loop SSP into `dist/`, prints a summary.
 //!
-//! For each model: build its FMU binary (the `<crate>-fmu` cdylib); run its
+//! For each platform: build every model's FMU binary (the `<crate>-fmu` cdylib). For
+//! each model: run its
 //! `describe` binary (same sources, same embedded schedule) for
 //! `modelDescription.xml`; generate `documentation/index.html`; zip.
 
 mod archive;
 mod cargo_build;
 mod docs;
+mod platform;
 mod schedule;
 mod ssp;
 
 use archive::{write_zip, Entry};
 use model_description::ModelDescription;
+use platform::Platform;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -32,13 +35,27 @@ fn file_name(path: &Path) -> String {
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
 }
 
-fn package(
+/// One model's description, from its `describe` binary, before any FMU binary is built
+/// (the model identifier names the binaries inside the `.fmu`).
+struct Described {
+    xml: String,
+    section: String,
+    description: ModelDescription,
+    guid: String,
+}
+
+impl Described {
+    fn identifier(&self) -> &str {
+        &self.description.co_simulation.model_identifier
+    }
+}
+
+fn describe(
     workspace: &Path,
     dist: &Path,
     crate_name: &str,
     env: cargo_build::BuildEnv<'_>,
-) -> Result<Built, String> {
-    let so = cargo_build::build_cdylib(workspace, crate_name, env)?;
+) -> Result<Described, String> {
     let scratch = dist.join(format!(".{crate_name}"));
     std::fs::create_dir_all(&scratch)
         .map_err(|e| format!("cannot create {}: {e}", scratch.display()))?;
@@ -53,23 +70,46 @@ fn package(
         .map_err(|e| format!("cannot remove {}: {e}", scratch.display()))?;
     let (description, guid) =
         model_description::parse_xml(&xml).map_err(|e| format!("{crate_name}: {e}"))?;
-    let binary = std::fs::read(&so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
+    Ok(Described {
+        xml,
+        section,
+        description,
+        guid,
+    })
+}
+
+/// Zips a model's `.fmu` with its binary for each platform (`binaries`: platform and file).
+fn package(
+    dist: &Path,
+    described: Described,
+    binaries: &[(Platform, PathBuf)],
+) -> Result<Built, String> {
+    let Described {
+        xml,
+        section,
+        description,
+        guid,
+    } = described;
     let html = docs::index_html(&description, &guid, &section);
     let identifier = description.co_simulation.model_identifier.clone();
-    let entries = [
-        Entry {
-            path: "modelDescription.xml".into(),
-            bytes: xml.into_bytes(),
-        },
-        Entry {
-            path: format!("binaries/linux64/{identifier}.so"),
-            bytes: binary,
-        },
-        Entry {
-            path: "documentation/index.html".into(),
-            bytes: html.into_bytes(),
-        },
-    ];
+    let mut entries = vec![Entry {
+        path: "modelDescription.xml".into(),
+        bytes: xml.into_bytes(),
+    }];
+    for (platform, binary) in binaries {
+        entries.push(Entry {
+            path: format!(
+                "binaries/{}/{identifier}.{}",
+                platform.folder, platform.extension
+            ),
+            bytes: std::fs::read(binary)
+                .map_err(|e| format!("cannot read {}: {e}", binary.display()))?,
+        });
+    }
+    entries.push(Entry {
+        path: "documentation/index.html".into(),
+        bytes: html.into_bytes(),
+    });
     let path = dist.join(format!("{identifier}.fmu"));
     write_zip(&path, &entries)?;
     Ok(Built {
@@ -134,11 +174,17 @@ fn closed_loop(dist: &Path, plant: &Built, controller: &Built) -> Result<PathBuf
 
 fn usage() -> String {
     format!(
-        "usage: cargo run --release -p packaging [-- [--dist DIR] [synthesis options]]\n\n\
+        "usage: cargo run --release -p packaging [-- [--dist DIR] [--platforms LIST] [synthesis options]]\n\n\
          Builds BicycleLPV.fmu, LPVController.fmu and BicycleClosedLoop.ssp into DIR (default dist/).\n\
+         --platforms LIST: the binaries each .fmu carries, comma-separated from {} (default all).\n\
          Without synthesis options the controller embeds the committed default schedule\n\
          (synth/schedule/default.json) after verifying it; with any, it embeds a new\n\
          synthesis for those settings. The synthesis options are synth's:\n\n{}",
+        platform::ALL
+            .iter()
+            .map(|p| p.folder)
+            .collect::<Vec<_>>()
+            .join(", "),
         synth::cli::usage()
     )
 }
@@ -149,11 +195,18 @@ fn run(args: &[String]) -> Result<(), String> {
         .ok_or("packaging must sit one level below the workspace root")?
         .to_path_buf();
     let mut dist = workspace.join("dist");
+    let mut platforms = platform::ALL.to_vec();
     let mut synth_args = Vec::new();
     let mut rest = args.iter();
     while let Some(arg) = rest.next() {
         match arg.as_str() {
             "--dist" => dist = PathBuf::from(rest.next().ok_or("--dist needs a directory")?),
+            "--platforms" => {
+                platforms = platform::parse_list(
+                    rest.next()
+                        .ok_or("--platforms needs a list, e.g. linux64,win64")?,
+                )?;
+            }
             "-h" | "--help" => {
                 println!("{}", usage());
                 return Ok(());
@@ -173,13 +226,35 @@ fn run(args: &[String]) -> Result<(), String> {
         .map_err(|e| format!("{}: {e}", dist.display()))?;
     let schedule = schedule::prepare(&workspace, &dist, &synth_args)?;
     let env: &[(&str, &Path)] = &[("RIDERLESS_SCHEDULE", &schedule.path)];
+    let described = MODEL_CRATES
+        .iter()
+        .map(|crate_name| describe(&workspace, &dist, crate_name, env))
+        .collect::<Result<Vec<_>, _>>()?;
+    let models: Vec<cargo_build::Model> = MODEL_CRATES
+        .iter()
+        .zip(&described)
+        .map(|(crate_name, d)| cargo_build::Model {
+            crate_name,
+            identifier: d.identifier(),
+        })
+        .collect();
+    // binaries[i]: model i's binary for each platform.
+    let mut binaries: Vec<Vec<(Platform, PathBuf)>> = vec![Vec::new(); MODEL_CRATES.len()];
+    for platform in &platforms {
+        let built = cargo_build::build_cdylibs(&workspace, &models, platform, env)?;
+        for (per_model, binary) in binaries.iter_mut().zip(built) {
+            per_model.push((*platform, binary));
+        }
+    }
     let mut built = Vec::new();
-    for crate_name in MODEL_CRATES {
-        built.push(package(&workspace, &dist, crate_name, env)?);
+    for (described, binaries) in described.into_iter().zip(&binaries) {
+        built.push(package(&dist, described, binaries)?);
     }
     let ssp = closed_loop(&dist, &built[0], &built[1])?;
 
     println!("\nriderless: wrote into {}", dist.display());
+    let folders: Vec<&str> = platforms.iter().map(|p| p.folder).collect();
+    println!("  platforms                {}", folders.join(", "));
     println!("  schedule.json            {}", schedule.summary);
     for b in &built {
         let bytes = std::fs::metadata(&b.path).map_or(0, |m| m.len());

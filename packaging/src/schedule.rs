@@ -24,8 +24,12 @@ pub fn prepare(workspace: &Path, dist: &Path, synth_args: &[String]) -> Result<P
         let verification = synth::verify(&schedule, &schedule.settings)
             .map_err(|e| format!("the committed default schedule fails verification: {e}"))?;
         println!("{}", synth::cli::verification_report(&verification));
-        std::fs::write(&path, &text)
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        // Rewritten only when it changed: the controller's build script reruns when the
+        // file's time changes, and that would relink the controller for every platform.
+        if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+            std::fs::write(&path, &text)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        }
         let summary = format!("default schedule ({}), verified", default.display());
         return Ok(Prepared { path, summary });
     }

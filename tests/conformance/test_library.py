@@ -9,8 +9,10 @@ from fmpy.fmi2 import FMU2Slave
 
 from support.capi import FMI2_FUNCTIONS
 
-# The C runtime: the only libraries an FMU binary may need on a stock Linux.
-C_RUNTIME = ("linux-vdso.so", "libc.so", "libm.so", "libgcc_s.so", "ld-linux")
+# The C runtime: the only libraries an FMU binary may need on a stock Linux. libpthread and
+# libdl are parts of glibc that were separate files before 2.34; the linux64 binary is linked
+# against glibc 2.17's symbols (packaging/src/platform.rs), so it names them.
+C_RUNTIME = ("linux-vdso.so", "libc.so", "libm.so", "libgcc_s.so", "ld-linux", "libpthread.so", "libdl.so")
 
 
 def defined_dynamic_symbols(library: Path) -> set[str]:
