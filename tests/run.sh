@@ -18,8 +18,12 @@ step() { printf '\n==> %s\n' "$*"; }
 # binutils: nm, used to check the FMUs' exported symbols.
 # valgrind (with gcc, libc6-dev from the main job's list): the memcheck test compiles its C harness.
 # g++: libfuzzer-sys compiles libFuzzer (C++) for the fuzz smoke.
+# gcc-multilib, gcc-mingw-w64-x86-64, wine, wine64: tests/platforms compiles its C harness for
+# linux32 and win64 and runs the win64 one (and fmpy's remoting server) under Wine; the
+# cross toolchains the FMU binaries need are the main job's own (packaging/build.sh).
 source packaging/env.sh
-riderless_debian_packages "${RIDERLESS_MAIN_JOB_PACKAGES[@]}" libtbb12 libatomic1 libstdc++6 binutils valgrind g++
+riderless_debian_packages "${RIDERLESS_MAIN_JOB_PACKAGES[@]}" libtbb12 libatomic1 libstdc++6 binutils valgrind g++ \
+    gcc-multilib gcc-mingw-w64-x86-64 wine wine64
 riderless_venv tests/requirements.txt packaging/requirements.txt
 
 # --------------------------------------------------------------------------- Rust
@@ -65,6 +69,25 @@ else
     step "cargo run --release -p packaging (packaging/build.sh not found)"
     cargo run --release -p packaging
 fi
+
+# --------------------------------------------------------------------------- reproducible
+# Two builds of one commit give the same bytes. The second build is a clean rebuild of the
+# platforms whose linkers are known to write build-dependent bytes (win64: GNU ld's PE time
+# stamp; darwin64: zig's Mach-O UUID), their dependencies included, into the same dist/; the
+# other platforms' binaries come from cargo's cache, so what is compared for them is the
+# archive step (zip entry order, times, permissions). A clean rebuild of all five would
+# double the build time and test nothing more than these two: linux64 and linux32 use the
+# same linkers with nothing time- or path-dependent in them (and linux64 shares zig with
+# darwin64), win32 the same GNU ld flags as win64.
+step "reproducible: clean rebuild of win64 and darwin64, every archive compared byte for byte"
+repro=target/repro-first
+rm -rf "$repro" && mkdir -p "$repro"
+cp dist/*.fmu dist/*.ssp "$repro/"
+# Their whole target folders, not `cargo clean --release --target T`, which removes the
+# host's target/release (packaging, synth) instead.
+rm -rf target/x86_64-pc-windows-gnu target/x86_64-apple-darwin
+PATH="$PWD/.venv/bin:$PATH" cargo run --release -q -p packaging >/dev/null
+.venv/bin/python tests/platforms/compare_builds.py "$repro" dist
 
 # --------------------------------------------------------------------------- the FMUs through real importers
 step "pytest tests"
