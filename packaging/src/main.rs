@@ -10,6 +10,7 @@
 mod archive;
 mod cargo_build;
 mod docs;
+mod macho;
 mod platform;
 mod schedule;
 mod ssp;
@@ -97,13 +98,18 @@ fn package(
         bytes: xml.into_bytes(),
     }];
     for (platform, binary) in binaries {
+        let mut bytes =
+            std::fs::read(binary).map_err(|e| format!("cannot read {}: {e}", binary.display()))?;
+        if platform.install_name {
+            macho::set_content_uuid(&mut bytes)
+                .map_err(|e| format!("{}: {e}", binary.display()))?;
+        }
         entries.push(Entry {
             path: format!(
                 "binaries/{}/{identifier}.{}",
                 platform.folder, platform.extension
             ),
-            bytes: std::fs::read(binary)
-                .map_err(|e| format!("cannot read {}: {e}", binary.display()))?,
+            bytes,
         });
     }
     entries.push(Entry {

@@ -31,7 +31,8 @@ pub struct Platform {
     pub rustflags: &'static str,
     /// A file the platform's C toolchain provides, and the Debian package that installs it.
     pub toolchain: Option<(&'static str, &'static str)>,
-    /// The binary records its own install name (Mach-O), which the build sets per model.
+    /// A Mach-O binary: it records its own install name, which the build sets per model,
+    /// and its linker-written UUID is replaced by one derived from its content.
     pub install_name: bool,
 }
 
