@@ -22,7 +22,8 @@ from support.units import REPO_ROOT
 # Meijaard et al. 2007: the benchmark's weave and capsize speeds (section 5, 14 digits).
 PUBLISHED_WEAVE = 4.29238253634111
 PUBLISHED_CAPSIZE = 6.02426201538837
-COMMAND = ["bash", "packaging/build.sh", "--bicycle", "benchmark", "--gamma", "8"]
+# linux64 only: the other platforms are the platform tests' concern, and each costs a build.
+COMMAND = ["bash", "packaging/build.sh", "--bicycle", "benchmark", "--gamma", "8", "--platforms", "linux64"]
 
 
 @pytest.fixture(scope="module")
