@@ -23,7 +23,10 @@ pub fn prepare(workspace: &Path, dist: &Path, synth_args: &[String]) -> Result<P
             synth::Schedule::from_json(&text).map_err(|e| format!("{}: {e}", default.display()))?;
         let verification = synth::verify(&schedule, &schedule.settings)
             .map_err(|e| format!("the committed default schedule fails verification: {e}"))?;
-        println!("{}", synth::cli::verification_report(&verification));
+        println!(
+            "{}",
+            synth::cli::verification_report(&verification, schedule.settings.sample_period)
+        );
         std::fs::write(&path, &text)
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         let summary = format!("default schedule ({}), verified", default.display());

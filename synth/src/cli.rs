@@ -4,7 +4,8 @@ use crate::error::SynthError;
 use crate::settings::{self, Objective, Settings};
 use crate::solve::{self, SolveOptions};
 use crate::{lmi, verify};
-use lpv::schedule::{Check, Solver, Verification};
+use lpv::schedule::uncertainty::{self, GROUPS, GROUP_NAMES};
+use lpv::schedule::{Check, Solver, Uncertainty, Verification};
 use std::path::{Path, PathBuf};
 
 /// What the command line asks for.
@@ -44,6 +45,10 @@ pub fn usage() -> String {
          \x20 --lmi-margin X     margin epsilon of every strict LMI, scaled coordinates (default {})\n\
          \x20 --regularization X weight of mean(mu_j + trace Y_j) next to the worst bound (default {})\n\
          \x20 --state-scale A,B,C,D  magnitudes of phi, delta (rad), phi_dot, delta_dot (rad/s) (default {:?})\n\
+         \x20 --uncertainty SPEC relative model error to certify: X (every group) or GROUP=X,... with groups\n\
+         \x20                    gravity, speed_squared, speed, input (e.g. 0.2 or gravity=0.2,input=0.1; default none)\n\
+         \x20 --sample-period X  controller period T, s: verification checks the loop sampled at T (default {})\n\
+         \x20 --computation-delay  verify the sampled loop with u_k applied one period late\n\
          \x20 --bicycle NAME|FILE  the bicycle: paper (default), benchmark, or a bicycle file (TOML; see synth bicycle)\n\
          \x20 --allow-uncontrollable  synthesize even if the range contains a (nearly) uncontrollable speed\n\
          \x20 --solver NAME      chain (default: banded interior point; Clarabel if it does not converge) or clarabel\n\
@@ -51,7 +56,8 @@ pub fn usage() -> String {
          \x20 --problem-out FILE also write the scaled LMI data for bench/cvxpy_reference.py\n\
          \x20 --quiet            hide the solver's iteration log\n\
          \x20 --help             this text\n",
-        d.gamma, d.v_min, d.rho, d.zeta, d.omega_n, d.decay_rate, d.lmi_margin, d.regularization, d.state_scale
+        d.gamma, d.v_min, d.rho, d.zeta, d.omega_n, d.decay_rate, d.lmi_margin, d.regularization, d.state_scale,
+        d.sample_period
     )
 }
 
@@ -65,6 +71,35 @@ fn number(flag: &str, value: &str) -> Result<f64, SynthError> {
             value: value.to_string(),
             why: "is not a finite number".to_string(),
         })
+}
+
+/// `X` (the same bound on every group) or `GROUP=X,...` (the groups named, others 0).
+fn parse_uncertainty(flag: &str, spec: &str) -> Result<Uncertainty, SynthError> {
+    let bad = |why: String| SynthError::InvalidSetting {
+        flag: flag.to_string(),
+        value: spec.to_string(),
+        why,
+    };
+    if !spec.contains('=') {
+        return Ok(Uncertainty::uniform(number(flag, spec)?));
+    }
+    let mut bounds = [0.0; GROUPS];
+    for part in spec.split(',') {
+        let (name, x) = part
+            .split_once('=')
+            .ok_or_else(|| bad(format!("{part:?} is not GROUP=X")))?;
+        let g = GROUP_NAMES
+            .iter()
+            .position(|n| *n == name.trim())
+            .ok_or_else(|| {
+                bad(format!(
+                    "unknown group {name:?}; the groups are {}",
+                    GROUP_NAMES.join(", ")
+                ))
+            })?;
+        bounds[g] = number(flag, x.trim())?;
+    }
+    Ok(Uncertainty::from_bounds(bounds))
 }
 
 /// Read the flags (without the program name).
@@ -135,6 +170,9 @@ pub fn parse(args: &[String]) -> Result<Command, SynthError> {
             "--out" => out = PathBuf::from(value()?),
             "--problem-out" => problem_out = Some(PathBuf::from(value()?)),
             "--allow-uncontrollable" => settings.allow_uncontrollable = true,
+            "--uncertainty" => settings.uncertainty = parse_uncertainty(flag, &value()?)?,
+            "--sample-period" => settings.sample_period = number(flag, &value()?)?,
+            "--computation-delay" => settings.computation_delay = true,
             "--bicycle" => settings.bicycle = crate::bicycle_cli::load(&value()?)?,
             "--quiet" => quiet = true,
             "--help" | "-h" => help = true,
@@ -198,16 +236,30 @@ fn write(path: &Path, text: &str) -> Result<(), SynthError> {
 }
 
 /// A human-readable table of a verification's worst margins.
-pub fn verification_report(ver: &Verification) -> String {
+pub fn verification_report(ver: &Verification, sample_period: f64) -> String {
     let mut out = format!("verification on {} speeds:\n", ver.points);
     for check in Check::ALL {
-        let c = ver.margin(check);
+        let Some(c) = ver.margin(check) else {
+            continue;
+        };
+        let vertex = c
+            .vertex
+            .map(|f| format!(" (vertex {})", uncertainty::describe(&f)))
+            .unwrap_or_default();
         out.push_str(&format!(
-            "  {:<20} worst margin {:>11.4e} {:<22} at v = {:.4} m/s\n",
+            "  {:<20} worst margin {:>11.4e} {:<29} at v = {:.4} m/s{vertex}\n",
             check.name(),
             c.margin,
             check.unit(),
             c.v
+        ));
+    }
+    if let Some(c) = ver.sampled_decay {
+        out.push_str(&format!(
+            "  sampled loop: spectral radius {:.6} at v = {:.4} m/s ({} vertices checked)\n",
+            (-c.margin * sample_period).exp(),
+            c.v,
+            ver.vertices
         ));
     }
     out.push_str(&format!(
@@ -285,7 +337,7 @@ pub fn run(cmd: &Command) -> Result<(), SynthError> {
         r.variables, r.rows
     );
     let ver = verify::margins(&schedule, s)?;
-    eprint!("{}", verification_report(&ver));
+    eprint!("{}", verification_report(&ver, s.sample_period));
     let failures = ver.failures();
     if !failures.is_empty() {
         return Err(SynthError::VerificationFailed { failures });

@@ -10,6 +10,8 @@ use crate::psd;
 use crate::settings::{Objective, Settings};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
+use lpv::bicycle::FirstOrder;
+use lpv::schedule::uncertainty::{self, Factors};
 use nalgebra::{Matrix4, Vector4};
 
 /// A scalar affine function `Σ c_k x_k + constant` of the decision variables.
@@ -348,21 +350,43 @@ pub fn scaling(settings: &Settings) -> Matrix4<f64> {
     Matrix4::from_diagonal(&Vector4::from(settings.state_scale))
 }
 
-/// `Â(v) = S⁻¹ A(v) S`.
+/// `Â(v) = S⁻¹ A(v) S` of the nominal bicycle.
 pub fn scaled_a(settings: &Settings, v: f64) -> Matrix4<f64> {
+    scaled_a_of(settings, &settings.bicycle.first_order, v)
+}
+
+/// `B̂ = S⁻¹ B u_max` of the nominal bicycle.
+pub fn scaled_b(settings: &Settings) -> Vector4<f64> {
+    scaled_b_of(settings, &settings.bicycle.first_order)
+}
+
+/// `Â(v)` of one plant of the uncertainty set.
+pub fn scaled_a_of(settings: &Settings, plant: &FirstOrder, v: f64) -> Matrix4<f64> {
     let s = settings.state_scale;
-    let a = settings.bicycle.a(v);
+    let a = plant.a(v);
     Matrix4::from_fn(|i, j| a[(i, j)] * s[j] / s[i])
 }
 
-/// `B̂ = S⁻¹ B u_max`.
-pub fn scaled_b(settings: &Settings) -> Vector4<f64> {
+/// `B̂` of one plant of the uncertainty set.
+pub fn scaled_b_of(settings: &Settings, plant: &FirstOrder) -> Vector4<f64> {
     let s = settings.state_scale;
-    let b = settings.bicycle.b();
+    let b = plant.b();
     Vector4::from_fn(|i, _| b[i] * settings.u_max / s[i])
 }
 
-/// Assemble (9)–(11), `Ŷ_j ⪰ I` and the objective on the grid `v`.
+/// The plants at the vertices of `settings.uncertainty` with their factors (the
+/// nominal bicycle alone when there is no uncertainty).
+pub fn vertex_plants(settings: &Settings) -> Vec<(Factors, FirstOrder)> {
+    settings
+        .uncertainty
+        .vertices()
+        .into_iter()
+        .map(|f| (f, uncertainty::perturbed(&settings.bicycle.first_order, &f)))
+        .collect()
+}
+
+/// Assemble (9)–(11), `Ŷ_j ⪰ I` and the objective on the grid `v`; (9)–(11) at
+/// every vertex of the uncertainty set, with the same `Ŷ_j`, `K̂_bar_j` for all.
 pub fn build(settings: &Settings, v: &[f64]) -> (ConeProgram, Layout) {
     let n_points = v.len();
     let with_bound = settings.objective == Objective::ActuatorBound;
@@ -374,7 +398,7 @@ pub fn build(settings: &Settings, v: &[f64]) -> (ConeProgram, Layout) {
     let eps = settings.lmi_margin;
     let (sin_t, cos_t) = settings.theta().sin_cos();
     let r = settings.r();
-    let b_hat = scaled_b(settings);
+    let plants = vertex_plants(settings);
 
     let y: Vec<AffineMatrix> = (0..n_points)
         .map(|j| AffineMatrix::symmetric_variable(layout.y(j), 4))
@@ -382,32 +406,41 @@ pub fn build(settings: &Settings, v: &[f64]) -> (ConeProgram, Layout) {
     let k_bar: Vec<AffineMatrix> = (0..n_points)
         .map(|j| AffineMatrix::row_variable(layout.k_bar(j), 4))
         .collect();
-    // M_j = Â_j Ŷ_j + B̂ K̂_bar_j: the closed-loop term A_cl Y that every LMI is built from.
-    let m: Vec<AffineMatrix> = (0..n_points)
-        .map(|j| {
-            let a = scaled_a(settings, v[j]);
-            let a_rows: Vec<f64> = (0..16).map(|k| a[(k / 4, k % 4)]).collect();
-            let ay = y[j].left_mul(&a_rows, 4);
-            let bk = k_bar[j].left_mul(b_hat.as_slice(), 4);
-            ay.add(&bk)
+    // M_j = Â_j Ŷ_j + B̂ K̂_bar_j per vertex: the closed-loop term A_cl Y that every LMI is built from.
+    let m: Vec<Vec<AffineMatrix>> = plants
+        .iter()
+        .map(|(_, plant)| {
+            let b_hat = scaled_b_of(settings, plant);
+            (0..n_points)
+                .map(|j| {
+                    let a = scaled_a_of(settings, plant, v[j]);
+                    let a_rows: Vec<f64> = (0..16).map(|k| a[(k / 4, k % 4)]).collect();
+                    let ay = y[j].left_mul(&a_rows, 4);
+                    let bk = k_bar[j].left_mul(b_hat.as_slice(), 4);
+                    ay.add(&bk)
+                })
+                .collect()
         })
         .collect();
     let neg_eps = |n: usize| AffineMatrix::identity(n, -eps);
 
+    // Point by point, so that the chain solver sees the cones of one grid point together.
     for j in 0..n_points {
-        let (mj, mjt) = (&m[j], m[j].transpose());
-        let sym = mj.add(&mjt);
         // Normalization Ŷ_j ⪰ I: fixes the scale of the homogeneous LMIs and gives Y ≻ 0.
         program.psd(&y[j].sub(&AffineMatrix::identity(4, 1.0)));
-        // (10): [[-r Y, M], [M', -r Y]] ⪯ -eps I.
-        let ry = y[j].scale(r);
-        let disc = AffineMatrix::blocks(&ry, &mj.scale(-1.0), &mjt.scale(-1.0), &ry);
-        program.psd(&disc.add(&neg_eps(8)));
-        // (11): [[sinθ (M+M'), cosθ (M-M')], [cosθ (M'-M), sinθ (M+M')]] ⪯ -eps I.
-        let diag = sym.scale(-sin_t);
-        let off = mj.sub(&mjt).scale(-cos_t);
-        let sector = AffineMatrix::blocks(&diag, &off, &off.transpose(), &diag);
-        program.psd(&sector.add(&neg_eps(8)));
+        for m in &m {
+            let (mj, mjt) = (&m[j], m[j].transpose());
+            let sym = mj.add(&mjt);
+            // (10): [[-r Y, M], [M', -r Y]] ⪯ -eps I.
+            let ry = y[j].scale(r);
+            let disc = AffineMatrix::blocks(&ry, &mj.scale(-1.0), &mjt.scale(-1.0), &ry);
+            program.psd(&disc.add(&neg_eps(8)));
+            // (11): [[sinθ (M+M'), cosθ (M-M')], [cosθ (M'-M), sinθ (M+M')]] ⪯ -eps I.
+            let diag = sym.scale(-sin_t);
+            let off = mj.sub(&mjt).scale(-cos_t);
+            let sector = AffineMatrix::blocks(&diag, &off, &off.transpose(), &diag);
+            program.psd(&sector.add(&neg_eps(8)));
+        }
         if with_bound {
             // [[mu_j, K_bar_j], [K_bar_j', Y_j]] ⪰ 0 ⇔ mu_j ≥ K_bar_j Y_j⁻¹ K_bar_j' (Schur).
             let mu = layout.mu(j).map(Affine::variable).unwrap_or_default();
@@ -424,13 +457,15 @@ pub fn build(settings: &Settings, v: &[f64]) -> (ConeProgram, Layout) {
             // (9) on segment j with the forward difference, at both of its ends, for ±rho.
             let h = v[j + 1] - v[j];
             let dy = y[j + 1].sub(&y[j]).scale(settings.rho / h);
-            for end in [j, j + 1] {
-                let base = m[end]
-                    .add(&m[end].transpose())
-                    .add(&y[end].scale(2.0 * settings.decay_rate));
-                for sign in [1.0, -1.0] {
-                    let lyap = base.add(&dy.scale(sign));
-                    program.psd(&lyap.scale(-1.0).add(&neg_eps(4)));
+            for m in &m {
+                for end in [j, j + 1] {
+                    let base = m[end]
+                        .add(&m[end].transpose())
+                        .add(&y[end].scale(2.0 * settings.decay_rate));
+                    for sign in [1.0, -1.0] {
+                        let lyap = base.add(&dy.scale(sign));
+                        program.psd(&lyap.scale(-1.0).add(&neg_eps(4)));
+                    }
                 }
             }
         }
@@ -473,5 +508,25 @@ mod tests {
         // Per point: 10 + 36 + 36 + 15 rows, per segment 4 × 10.
         let per_point = 10 + 36 + 36 + 15;
         assert_eq!(p2.n_rows() - p1.n_rows(), 10 * (per_point + 40));
+    }
+
+    #[test]
+    fn every_vertex_gets_its_own_region_and_lyapunov_lmis_and_no_new_unknowns() {
+        let nominal = Settings::default();
+        let robust = Settings {
+            uncertainty: lpv::schedule::Uncertainty {
+                gravity: 0.1,
+                input: 0.1,
+                ..Default::default()
+            },
+            ..Settings::default()
+        };
+        let grid = lpv::grid::speeds(1.0, 5.0, 10);
+        let (p0, _) = build(&nominal, &grid);
+        let (p4, _) = build(&robust, &grid);
+        assert_eq!(p0.n_vars, p4.n_vars, "one Y_j, K_bar_j for all vertices");
+        // 3 more vertices, each with (10), (11) (36 rows each) at 11 points and
+        // (9) for ±rho at both ends (4 × 10 rows) of 10 segments.
+        assert_eq!(p4.n_rows() - p0.n_rows(), 3 * (11 * 72 + 10 * 40));
     }
 }

@@ -82,6 +82,25 @@ pub fn validate(s: &Settings) -> Result<(), SynthError> {
     if !finite(s.u_max) || s.u_max <= 0.0 {
         return bad("u_max", s.u_max.to_string(), "must be positive (N·m)");
     }
+    for (name, b) in lpv::schedule::uncertainty::GROUP_NAMES
+        .iter()
+        .zip(s.uncertainty.bounds())
+    {
+        if !(b.is_finite() && (0.0..1.0).contains(&b)) {
+            return bad(
+                "--uncertainty",
+                format!("{name}={b}"),
+                "a relative bound must lie in [0, 1) (a factor 1 - bound ≤ 0 flips the sign of the group)",
+            );
+        }
+    }
+    if !finite(s.sample_period) || s.sample_period <= 0.0 || s.sample_period > 1.0 {
+        return bad(
+            "--sample-period",
+            s.sample_period.to_string(),
+            "must lie in (0, 1] s",
+        );
+    }
     if s.verify_refinement < 10 {
         return bad(
             "verify_refinement",

@@ -4,14 +4,21 @@
 //! and `K_bar(v)` linearly interpolated and `K(v) = K_bar(v) Y(v)⁻¹`:
 //! `Y(v) ≻ 0`; every eigenvalue of `A(v) + B K(v)` has damping `≥ zeta` and
 //! modulus `≤ r`; and the parameter-dependent Lyapunov inequality (8)
-//! `A_cl Y + Y A_cl' ∓ rho dY/dv ≺ 0` holds with `dY/dv` of the interpolant.
+//! `A_cl Y + Y A_cl' ∓ rho dY/dv ≺ 0` holds with `dY/dv` of the interpolant —
+//! each at every vertex of the uncertainty set (the plants are formed here from
+//! the set, not taken from the LMIs); and the loop the controller runs, sampled
+//! with a zero-order hold at `sample_period` (optionally one period of computation
+//! delay), has a spectral radius below 1 at every speed and vertex.
 //! This module only computes; what the checks mean (names, units, strictness) is
 //! [`lpv::schedule::Check`]'s.
 
 use crate::error::SynthError;
 use crate::settings::Settings;
+use lpv::bicycle::FirstOrder;
+use lpv::discretization::Discretization;
+use lpv::schedule::uncertainty::{self, Factors};
 use lpv::schedule::{Margin, Peak, Schedule, Verification};
-use nalgebra::{Matrix4, RowVector4, SymmetricEigen};
+use nalgebra::{Matrix4, Matrix4x2, RowVector4, SMatrix, SymmetricEigen, Vector4};
 
 /// The worst margin seen so far of one check.
 #[derive(Clone, Copy)]
@@ -19,13 +26,10 @@ struct Worst(Margin);
 
 impl Worst {
     fn new() -> Worst {
-        Worst(Margin {
-            margin: f64::INFINITY,
-            v: f64::NAN,
-        })
+        Worst(Margin::nominal(f64::INFINITY, f64::NAN))
     }
 
-    fn update(&mut self, margin: f64, v: f64) {
+    fn update(&mut self, margin: f64, v: f64, vertex: Option<Factors>) {
         // NaN must count as a violation, not slip through a `<` comparison.
         if margin.is_nan() || margin < self.0.margin {
             self.0 = Margin {
@@ -35,21 +39,30 @@ impl Worst {
                     margin
                 },
                 v,
+                vertex,
             };
         }
     }
 }
 
-/// The five checks' running worst margins, in [`lpv::schedule::Check::ALL`] order.
+/// The checks' running worst margins, in [`lpv::schedule::Check::ALL`] order.
 struct Worsts {
     y_positive: Worst,
     damping: Worst,
     radius: Worst,
     plus_rho: Worst,
     minus_rho: Worst,
+    sampled: Worst,
 }
 
-/// Checks a schedule against the region and rate bound of `settings`.
+/// One plant of the uncertainty set; `vertex` is `None` for the nominal model alone.
+struct Vertex {
+    vertex: Option<Factors>,
+    plant: FirstOrder,
+}
+
+/// Checks a schedule against the region and rate bound of `settings`, at every
+/// vertex of its uncertainty set, and its sampled loop.
 ///
 /// Returns the margins if every check passes, otherwise
 /// [`SynthError::VerificationFailed`] listing the failed checks with their speeds.
@@ -71,12 +84,23 @@ pub fn margins(schedule: &Schedule, settings: &Settings) -> Result<Verification,
     let s_inv = Matrix4::from_diagonal(&nalgebra::Vector4::from(
         settings.state_scale.map(|s| 1.0 / s),
     ));
+    let nominal_only = settings.uncertainty.is_none();
+    let vertices: Vec<Vertex> = settings
+        .uncertainty
+        .vertices()
+        .into_iter()
+        .map(|f| Vertex {
+            vertex: (!nominal_only).then_some(f),
+            plant: uncertainty::perturbed(&settings.bicycle.first_order, &f),
+        })
+        .collect();
     let mut worst = Worsts {
         y_positive: Worst::new(),
         damping: Worst::new(),
         radius: Worst::new(),
         plus_rho: Worst::new(),
         minus_rho: Worst::new(),
+        sampled: Worst::new(),
     };
     let mut points = 0;
     let mut max_abs_k = [0.0f64; 4];
@@ -94,10 +118,13 @@ pub fn margins(schedule: &Schedule, settings: &Settings) -> Result<Verification,
             let y = (y + y.transpose()) * 0.5;
             let k_bar = view.k_bar_at(j, t);
             points += 1;
-            worst
-                .y_positive
-                .update(SymmetricEigen::new(s_inv * y * s_inv).eigenvalues.min(), v);
-            let Some(gain) = check_point(settings, v, &y, &k_bar, &dy, &mut worst) else {
+            worst.y_positive.update(
+                SymmetricEigen::new(s_inv * y * s_inv).eigenvalues.min(),
+                v,
+                None,
+            );
+            let Some(gain) = check_point(settings, &vertices, v, &y, &k_bar, &dy, &mut worst)
+            else {
                 continue;
             };
             for (i, g) in gain.iter().enumerate() {
@@ -122,16 +149,19 @@ pub fn margins(schedule: &Schedule, settings: &Settings) -> Result<Verification,
         radius: worst.radius.0,
         lyapunov_plus_rho: worst.plus_rho.0,
         lyapunov_minus_rho: worst.minus_rho.0,
+        sampled_decay: Some(worst.sampled.0),
+        vertices: vertices.len(),
         points,
         max_abs_k,
         max_box_torque,
     })
 }
 
-/// The closed-loop checks at one speed; the gain `K(v)`, or `None` (every check
-/// then counted as violated) when `Y(v)` is not positive definite.
+/// The closed-loop checks at one speed and every vertex; the gain `K(v)`, or `None`
+/// (every check then counted as violated) when `Y(v)` is not positive definite.
 fn check_point(
     settings: &Settings,
+    vertices: &[Vertex],
     v: f64,
     y: &Matrix4<f64>,
     k_bar: &RowVector4<f64>,
@@ -144,35 +174,91 @@ fn check_point(
             &mut worst.radius,
             &mut worst.plus_rho,
             &mut worst.minus_rho,
+            &mut worst.sampled,
         ] {
-            c.update(f64::NAN, v);
+            c.update(f64::NAN, v, None);
         }
         return None;
     };
-    let b = settings.bicycle.b();
     let gain = chol.solve(&k_bar.transpose()).transpose();
-    let a = settings.bicycle.a(v);
-    let a_cl = a + b * gain;
-    let r = settings.r();
-    for lambda in a_cl.complex_eigenvalues().iter() {
-        let modulus = lambda.norm();
-        let damping = if modulus > 0.0 {
-            -lambda.re / modulus
-        } else {
-            1.0
-        };
-        worst.damping.update(damping - settings.zeta, v);
-        worst.radius.update(r - modulus, v);
-    }
-    // L = A Y + B K_bar + (·)' ∓ rho dY/dv, congruence by L_Y⁻¹ (Y = L_Y L_Y').
-    let acl_y = a * y + b * k_bar;
-    let sym = acl_y + acl_y.transpose();
     let l_inv = chol.l().try_inverse().unwrap_or_else(Matrix4::zeros);
-    for (sign, check) in [(1.0, &mut worst.plus_rho), (-1.0, &mut worst.minus_rho)] {
-        let lyap = sym - dy * (sign * settings.rho);
-        let normalized = l_inv * lyap * l_inv.transpose();
-        let normalized = (normalized + normalized.transpose()) * 0.5;
-        check.update(-0.5 * SymmetricEigen::new(normalized).eigenvalues.max(), v);
+    let r = settings.r();
+    for vertex in vertices {
+        let at = vertex.vertex;
+        let b = vertex.plant.b();
+        let a = vertex.plant.a(v);
+        let a_cl = a + b * gain;
+        for lambda in a_cl.complex_eigenvalues().iter() {
+            let modulus = lambda.norm();
+            let damping = if modulus > 0.0 {
+                -lambda.re / modulus
+            } else {
+                1.0
+            };
+            worst.damping.update(damping - settings.zeta, v, at);
+            worst.radius.update(r - modulus, v, at);
+        }
+        // L = A Y + B K_bar + (·)' ∓ rho dY/dv, congruence by L_Y⁻¹ (Y = L_Y L_Y').
+        let acl_y = a * y + b * k_bar;
+        let sym = acl_y + acl_y.transpose();
+        for (sign, check) in [(1.0, &mut worst.plus_rho), (-1.0, &mut worst.minus_rho)] {
+            let lyap = sym - dy * (sign * settings.rho);
+            let normalized = l_inv * lyap * l_inv.transpose();
+            let normalized = (normalized + normalized.transpose()) * 0.5;
+            check.update(
+                -0.5 * SymmetricEigen::new(normalized).eigenvalues.max(),
+                v,
+                at,
+            );
+        }
+        let decay = sampled_decay(
+            &a,
+            &b,
+            &gain,
+            settings.sample_period,
+            settings.computation_delay,
+        );
+        worst.sampled.update(decay, v, at);
     }
     Some(gain)
+}
+
+/// The decay rate `-ln(spectral radius) / T` (1/s) of the loop the controller runs:
+/// the plant held by a zero-order hold over `T`, `u_k = K x_k`, applied at once or,
+/// with `delay`, one period later (state `[x_k, u_{k-1}]`). NaN when the step cannot
+/// be discretized (then it counts as failed).
+pub fn sampled_decay(
+    a: &Matrix4<f64>,
+    b: &Vector4<f64>,
+    gain: &RowVector4<f64>,
+    period: f64,
+    delay: bool,
+) -> f64 {
+    let g = Matrix4x2::from_columns(&[*b, Vector4::zeros()]);
+    let Some(d) = Discretization::checked(a, &g, period) else {
+        return f64::NAN;
+    };
+    let gamma = d.gamma.column(0).into_owned();
+    let radius = if delay {
+        let mut m = SMatrix::<f64, 5, 5>::zeros();
+        m.fixed_view_mut::<4, 4>(0, 0).copy_from(&d.phi);
+        m.fixed_view_mut::<4, 1>(0, 4).copy_from(&gamma);
+        m.fixed_view_mut::<1, 4>(4, 0).copy_from(gain);
+        spectral_radius(m.complex_eigenvalues().iter().map(|l| l.norm()))
+    } else {
+        let m = d.phi + gamma * gain;
+        spectral_radius(m.complex_eigenvalues().iter().map(|l| l.norm()))
+    };
+    -radius.ln() / period
+}
+
+/// The largest modulus; NaN if any is NaN.
+fn spectral_radius(moduli: impl Iterator<Item = f64>) -> f64 {
+    moduli.fold(0.0, |acc: f64, x| {
+        if x.is_nan() || acc.is_nan() {
+            f64::NAN
+        } else {
+            acc.max(x)
+        }
+    })
 }

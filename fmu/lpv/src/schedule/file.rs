@@ -193,4 +193,28 @@ mod tests {
         assert_eq!(back.solver.name, crate::schedule::Solver::Clarabel);
         assert!(back.solver.equilibrated);
     }
+
+    #[test]
+    fn files_without_uncertainty_or_sampling_read_as_nominal_and_unsampled() {
+        // Written before issue 13: no uncertainty set, no sample period, no sampled check.
+        let mut doc: Value = serde_json::from_str(&sample().to_json().unwrap()).unwrap();
+        let settings = doc["settings"].as_object_mut().unwrap();
+        for key in ["uncertainty", "sample_period", "computation_delay"] {
+            assert!(settings.remove(key).is_some(), "{key} is written");
+        }
+        let ver = doc["verification"].as_object_mut().unwrap();
+        assert!(ver.remove("sampled_decay").is_some());
+        assert!(ver.remove("vertices").is_some());
+        let back = Schedule::from_json(&doc.to_string()).unwrap();
+        assert!(back.settings.uncertainty.is_none());
+        assert_eq!(back.settings.sample_period, 0.01);
+        assert!(!back.settings.computation_delay);
+        let ver = back.verification.unwrap();
+        assert_eq!((ver.sampled_decay, ver.vertices), (None, 1));
+        // A nominal schedule writes no uncertainty entry and no vertex in its margins.
+        let mut nominal = sample();
+        nominal.settings.uncertainty = crate::schedule::Uncertainty::default();
+        let text = nominal.to_json().unwrap();
+        assert!(!text.contains("uncertainty"), "{text}");
+    }
 }

@@ -6,12 +6,14 @@
 mod file;
 mod settings;
 mod solver;
+pub mod uncertainty;
 mod verification;
 
 /// The format name a schedule file carries.
 pub const FORMAT_NAME: &str = "riderless-gain-schedule/1";
-pub use settings::{Objective, Settings};
+pub use settings::{Objective, Settings, DEFAULT_SAMPLE_PERIOD};
 pub use solver::{Solver, SolverReport};
+pub use uncertainty::Uncertainty;
 pub use verification::{Check, Failure, Margin, Peak, Verification};
 
 use crate::interpolation::{solve_gain, GainSchedule};
@@ -128,13 +130,23 @@ pub(crate) mod tests {
         let c = Margin {
             margin: 0.1 / 7.0,
             v: 1.5,
+            vertex: Some([0.8, 1.0, 1.25, 1.0]),
         };
         Schedule {
             v,
             y,
             k_bar,
             k,
-            settings: Settings::default(),
+            settings: Settings {
+                uncertainty: Uncertainty {
+                    gravity: 0.2,
+                    speed: 0.25,
+                    ..Uncertainty::default()
+                },
+                sample_period: 0.02,
+                computation_delay: true,
+                ..Settings::default()
+            },
             solver: SolverReport {
                 name: Solver::Chain,
                 fallback: Some("a reason".into()),
@@ -156,10 +168,9 @@ pub(crate) mod tests {
                 damping: c,
                 radius: c,
                 lyapunov_plus_rho: c,
-                lyapunov_minus_rho: Margin {
-                    margin: -1e-300,
-                    v: 2.0,
-                },
+                lyapunov_minus_rho: Margin::nominal(-1e-300, 2.0),
+                sampled_decay: Some(c),
+                vertices: 4,
                 points: 41,
                 max_abs_k: [1.0, 2.0, 3.0, 4.0 / 3.0],
                 max_box_torque: Peak {

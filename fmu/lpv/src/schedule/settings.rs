@@ -1,5 +1,6 @@
 //! The inputs of a synthesis, as a schedule records them.
 
+use super::uncertainty::Uncertainty;
 use crate::bicycle::Bicycle;
 
 /// What the synthesis minimizes besides satisfying (9)–(11).
@@ -82,6 +83,30 @@ pub struct Settings {
         )
     )]
     pub bicycle: Bicycle,
+    /// The model error the LMIs are imposed for (at every vertex) and the
+    /// verification checks; none (written as no entry) for the nominal model.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Uncertainty::is_none")
+    )]
+    pub uncertainty: Uncertainty,
+    /// Period of the digital controller (s): the verification checks the loop
+    /// sampled with a zero-order hold at this period. A file without it was not
+    /// checked sampled; it reads as the controller's 0.01 s.
+    #[cfg_attr(feature = "serde", serde(default = "default_sample_period"))]
+    pub sample_period: f64,
+    /// Whether the sampled loop applies `u_k = K x_k` one period late (a whole
+    /// sample of computation delay), as the verification checks it.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub computation_delay: bool,
+}
+
+/// The controller FMU's default `sample_period` (s).
+pub const DEFAULT_SAMPLE_PERIOD: f64 = 0.01;
+
+#[cfg(feature = "serde")]
+fn default_sample_period() -> f64 {
+    DEFAULT_SAMPLE_PERIOD
 }
 
 impl Default for Settings {
@@ -103,6 +128,9 @@ impl Default for Settings {
             allow_uncontrollable: false,
             verify_refinement: 20,
             bicycle: Bicycle::paper(),
+            uncertainty: Uncertainty::default(),
+            sample_period: DEFAULT_SAMPLE_PERIOD,
+            computation_delay: false,
         }
     }
 }

@@ -3,6 +3,8 @@
 //! The checks themselves are computed by the synthesis tool; what a check means —
 //! its name, its unit, whether its bound is strict — is stated here, once.
 
+use super::uncertainty::{self, Factors};
+
 /// The worst margin of one check over the speeds checked, and the speed where it occurs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -11,6 +13,24 @@ pub struct Margin {
     pub margin: f64,
     /// Speed of the worst margin (m/s).
     pub v: f64,
+    /// The vertex of the uncertainty set where it occurs (group factors, see
+    /// [`uncertainty::GROUP_NAMES`]); none for a nominal-only check.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub vertex: Option<Factors>,
+}
+
+impl Margin {
+    /// A margin at a speed of the nominal model.
+    pub fn nominal(margin: f64, v: f64) -> Margin {
+        Margin {
+            margin,
+            v,
+            vertex: None,
+        }
+    }
 }
 
 /// The largest value of a quantity over the speeds checked, and the speed where it occurs.
@@ -36,16 +56,20 @@ pub enum Check {
     LyapunovPlusRho,
     /// (8) with `v' = -rho`.
     LyapunovMinusRho,
+    /// The sampled loop (zero-order hold at `sample_period`, optionally one period of
+    /// computation delay) is stable: its decay rate `-ln(spectral radius) / T` (1/s).
+    SampledDecay,
 }
 
 impl Check {
     /// Every check, in report order.
-    pub const ALL: [Check; 5] = [
+    pub const ALL: [Check; 6] = [
         Check::YPositive,
         Check::Damping,
         Check::Radius,
         Check::LyapunovPlusRho,
         Check::LyapunovMinusRho,
+        Check::SampledDecay,
     ];
 
     /// The name printed and stored in the schedule file.
@@ -56,6 +80,7 @@ impl Check {
             Check::Radius => "radius",
             Check::LyapunovPlusRho => "lyapunov_plus_rho",
             Check::LyapunovMinusRho => "lyapunov_minus_rho",
+            Check::SampledDecay => "sampled_decay",
         }
     }
 
@@ -66,6 +91,7 @@ impl Check {
             Check::Damping => "(damping - zeta)",
             Check::Radius => "rad/s (r - |λ|)",
             Check::LyapunovPlusRho | Check::LyapunovMinusRho => "1/s (decay rate)",
+            Check::SampledDecay => "1/s (-ln(spectral radius)/T)",
         }
     }
 
@@ -73,7 +99,10 @@ impl Check {
     pub fn is_strict(self) -> bool {
         matches!(
             self,
-            Check::YPositive | Check::LyapunovPlusRho | Check::LyapunovMinusRho
+            Check::YPositive
+                | Check::LyapunovPlusRho
+                | Check::LyapunovMinusRho
+                | Check::SampledDecay
         )
     }
 
@@ -102,6 +131,15 @@ pub struct Verification {
     pub lyapunov_plus_rho: Margin,
     /// [`Check::LyapunovMinusRho`].
     pub lyapunov_minus_rho: Margin,
+    /// [`Check::SampledDecay`]; none in files written before the sampled loop was checked.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub sampled_decay: Option<Margin>,
+    /// Number of vertices of the uncertainty set checked at every speed (1: nominal).
+    #[cfg_attr(feature = "serde", serde(default = "one"))]
+    pub vertices: usize,
     /// Number of speeds checked.
     #[cfg_attr(feature = "serde", serde(default))]
     pub points: usize,
@@ -111,6 +149,11 @@ pub struct Verification {
     /// Largest `Σ_i |K_i(v)| s_i` (N·m): the worst `|T_delta|` over the box of physical
     /// magnitudes `|x_i| ≤ s_i`.
     pub max_box_torque: Peak,
+}
+
+#[cfg(feature = "serde")]
+fn one() -> usize {
+    1
 }
 
 /// A check that failed, with its worst margin.
@@ -130,19 +173,24 @@ impl std::fmt::Display for Failure {
             self.check.name(),
             self.worst.margin,
             self.worst.v
-        )
+        )?;
+        match &self.worst.vertex {
+            Some(factors) => write!(f, " (vertex {})", uncertainty::describe(factors)),
+            None => Ok(()),
+        }
     }
 }
 
 impl Verification {
-    /// The worst margin of `check`.
-    pub fn margin(&self, check: Check) -> Margin {
+    /// The worst margin of `check`, or `None` for a check that was not run.
+    pub fn margin(&self, check: Check) -> Option<Margin> {
         match check {
-            Check::YPositive => self.y_positive,
-            Check::Damping => self.damping,
-            Check::Radius => self.radius,
-            Check::LyapunovPlusRho => self.lyapunov_plus_rho,
-            Check::LyapunovMinusRho => self.lyapunov_minus_rho,
+            Check::YPositive => Some(self.y_positive),
+            Check::Damping => Some(self.damping),
+            Check::Radius => Some(self.radius),
+            Check::LyapunovPlusRho => Some(self.lyapunov_plus_rho),
+            Check::LyapunovMinusRho => Some(self.lyapunov_minus_rho),
+            Check::SampledDecay => self.sampled_decay,
         }
     }
 
@@ -150,10 +198,7 @@ impl Verification {
     pub fn failures(&self) -> Vec<Failure> {
         Check::ALL
             .into_iter()
-            .map(|check| Failure {
-                check,
-                worst: self.margin(check),
-            })
+            .filter_map(|check| self.margin(check).map(|worst| Failure { check, worst }))
             .filter(|f| !f.check.passes(f.worst.margin))
             .collect()
     }
@@ -175,34 +220,38 @@ mod tests {
 
     #[test]
     fn failures_name_the_check_its_margin_and_speed() {
-        let ok = Margin {
-            margin: 1.0,
-            v: 2.0,
-        };
+        let ok = Margin::nominal(1.0, 2.0);
         let mut ver = Verification {
             y_positive: ok,
             damping: ok,
             radius: ok,
             lyapunov_plus_rho: ok,
             lyapunov_minus_rho: ok,
+            sampled_decay: None,
+            vertices: 1,
             points: 3,
             max_abs_k: [0.0; 4],
             max_box_torque: Peak { value: 1.0, v: 1.0 },
         };
         assert!(ver.failures().is_empty());
-        ver.lyapunov_plus_rho = Margin {
-            margin: -0.25,
-            v: 3.5,
-        };
-        ver.radius = Margin {
-            margin: 0.0,
-            v: 5.0,
-        };
+        ver.lyapunov_plus_rho = Margin::nominal(-0.25, 3.5);
+        ver.radius = Margin::nominal(0.0, 5.0);
         let failures = ver.failures();
         assert_eq!(failures.len(), 1, "r - |λ| = 0 lies on the closed region");
         assert_eq!(
             failures[0].to_string(),
             "lyapunov_plus_rho margin -2.5000e-1 at v = 3.5000 m/s"
+        );
+        ver.sampled_decay = Some(Margin {
+            margin: -0.5,
+            v: 1.25,
+            vertex: Some([1.2, 1.0, 1.0, 0.8]),
+        });
+        let failures = ver.failures();
+        assert_eq!(failures.len(), 2, "{failures:?}");
+        assert_eq!(
+            failures[1].to_string(),
+            "sampled_decay margin -5.0000e-1 at v = 1.2500 m/s (vertex gravity ×1.2, input ×0.8)"
         );
     }
 }
