@@ -47,6 +47,8 @@ pub fn usage() -> String {
          \x20 --state-scale A,B,C,D  magnitudes of phi, delta (rad), phi_dot, delta_dot (rad/s) (default {:?})\n\
          \x20 --uncertainty SPEC relative model error to certify: X (every group) or GROUP=X,... with groups\n\
          \x20                    gravity, speed_squared, speed, input (e.g. 0.2 or gravity=0.2,input=0.1; default none)\n\
+         \x20 --vertex-decay-rate X  decay rate alpha of (9) at the vertices, 1/s (default: --decay-rate)\n\
+         \x20 --nominal-region   impose the pole region (10)-(11) on the nominal model only, not at the vertices\n\
          \x20 --sample-period X  controller period T, s: verification checks the loop sampled at T (default {})\n\
          \x20 --computation-delay  verify the sampled loop with u_k applied one period late\n\
          \x20 --bicycle NAME|FILE  the bicycle: paper (default), benchmark, or a bicycle file (TOML; see synth bicycle)\n\
@@ -170,7 +172,18 @@ pub fn parse(args: &[String]) -> Result<Command, SynthError> {
             "--out" => out = PathBuf::from(value()?),
             "--problem-out" => problem_out = Some(PathBuf::from(value()?)),
             "--allow-uncontrollable" => settings.allow_uncontrollable = true,
-            "--uncertainty" => settings.uncertainty = parse_uncertainty(flag, &value()?)?,
+            "--uncertainty" => {
+                let bounds = parse_uncertainty(flag, &value()?)?;
+                settings.uncertainty = Uncertainty {
+                    decay_rate: settings.uncertainty.decay_rate,
+                    region: settings.uncertainty.region,
+                    ..bounds
+                };
+            }
+            "--vertex-decay-rate" => {
+                settings.uncertainty.decay_rate = Some(number(flag, &value()?)?)
+            }
+            "--nominal-region" => settings.uncertainty.region = false,
             "--sample-period" => settings.sample_period = number(flag, &value()?)?,
             "--computation-delay" => settings.computation_delay = true,
             "--bicycle" => settings.bicycle = crate::bicycle_cli::load(&value()?)?,

@@ -11,7 +11,7 @@ use crate::settings::{Objective, Settings};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use lpv::bicycle::FirstOrder;
-use lpv::schedule::uncertainty::{self, Factors};
+use lpv::schedule::uncertainty::{self, Vertex};
 use nalgebra::{Matrix4, Vector4};
 
 /// A scalar affine function `Σ c_k x_k + constant` of the decision variables.
@@ -374,15 +374,13 @@ pub fn scaled_b_of(settings: &Settings, plant: &FirstOrder) -> Vector4<f64> {
     Vector4::from_fn(|i, _| b[i] * settings.u_max / s[i])
 }
 
-/// The plants at the vertices of `settings.uncertainty` with their factors (the
-/// nominal bicycle alone when there is no uncertainty).
-pub fn vertex_plants(settings: &Settings) -> Vec<(Factors, FirstOrder)> {
-    settings
-        .uncertainty
-        .vertices()
-        .into_iter()
-        .map(|f| (f, uncertainty::perturbed(&settings.bicycle.first_order, &f)))
-        .collect()
+/// The plants the LMIs are imposed on (see [`uncertainty::vertices`]).
+pub fn vertex_plants(settings: &Settings) -> Vec<Vertex> {
+    uncertainty::vertices(
+        &settings.uncertainty,
+        &settings.bicycle.first_order,
+        settings.decay_rate,
+    )
 }
 
 /// Assemble (9)–(11), `Ŷ_j ⪰ I` and the objective on the grid `v`; (9)–(11) at
@@ -409,7 +407,8 @@ pub fn build(settings: &Settings, v: &[f64]) -> (ConeProgram, Layout) {
     // M_j = Â_j Ŷ_j + B̂ K̂_bar_j per vertex: the closed-loop term A_cl Y that every LMI is built from.
     let m: Vec<Vec<AffineMatrix>> = plants
         .iter()
-        .map(|(_, plant)| {
+        .map(|vertex| {
+            let plant = &vertex.plant;
             let b_hat = scaled_b_of(settings, plant);
             (0..n_points)
                 .map(|j| {
@@ -428,7 +427,10 @@ pub fn build(settings: &Settings, v: &[f64]) -> (ConeProgram, Layout) {
     for j in 0..n_points {
         // Normalization Ŷ_j ⪰ I: fixes the scale of the homogeneous LMIs and gives Y ≻ 0.
         program.psd(&y[j].sub(&AffineMatrix::identity(4, 1.0)));
-        for m in &m {
+        for (vertex, m) in plants.iter().zip(&m) {
+            if !vertex.region {
+                continue;
+            }
             let (mj, mjt) = (&m[j], m[j].transpose());
             let sym = mj.add(&mjt);
             // (10): [[-r Y, M], [M', -r Y]] ⪯ -eps I.
@@ -457,11 +459,11 @@ pub fn build(settings: &Settings, v: &[f64]) -> (ConeProgram, Layout) {
             // (9) on segment j with the forward difference, at both of its ends, for ±rho.
             let h = v[j + 1] - v[j];
             let dy = y[j + 1].sub(&y[j]).scale(settings.rho / h);
-            for m in &m {
+            for (vertex, m) in plants.iter().zip(&m) {
                 for end in [j, j + 1] {
                     let base = m[end]
                         .add(&m[end].transpose())
-                        .add(&y[end].scale(2.0 * settings.decay_rate));
+                        .add(&y[end].scale(2.0 * vertex.decay_rate));
                     for sign in [1.0, -1.0] {
                         let lyap = base.add(&dy.scale(sign));
                         program.psd(&lyap.scale(-1.0).add(&neg_eps(4)));

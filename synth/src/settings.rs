@@ -94,6 +94,11 @@ pub fn validate(s: &Settings) -> Result<(), SynthError> {
             );
         }
     }
+    if let Some(rate) = s.uncertainty.decay_rate {
+        if !finite(rate) || rate < 0.0 {
+            return bad("--vertex-decay-rate", rate.to_string(), "must be ≥ 0 (1/s)");
+        }
+    }
     if !finite(s.sample_period) || s.sample_period <= 0.0 || s.sample_period > 1.0 {
         return bad(
             "--sample-period",

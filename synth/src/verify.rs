@@ -14,9 +14,8 @@
 
 use crate::error::SynthError;
 use crate::settings::Settings;
-use lpv::bicycle::FirstOrder;
 use lpv::discretization::Discretization;
-use lpv::schedule::uncertainty::{self, Factors};
+use lpv::schedule::uncertainty::{self, Factors, Vertex};
 use lpv::schedule::{Margin, Peak, Schedule, Verification};
 use nalgebra::{Matrix4, Matrix4x2, RowVector4, SMatrix, SymmetricEigen, Vector4};
 
@@ -55,12 +54,6 @@ struct Worsts {
     sampled: Worst,
 }
 
-/// One plant of the uncertainty set; `vertex` is `None` for the nominal model alone.
-struct Vertex {
-    vertex: Option<Factors>,
-    plant: FirstOrder,
-}
-
 /// Checks a schedule against the region and rate bound of `settings`, at every
 /// vertex of its uncertainty set, and its sampled loop.
 ///
@@ -84,16 +77,11 @@ pub fn margins(schedule: &Schedule, settings: &Settings) -> Result<Verification,
     let s_inv = Matrix4::from_diagonal(&nalgebra::Vector4::from(
         settings.state_scale.map(|s| 1.0 / s),
     ));
-    let nominal_only = settings.uncertainty.is_none();
-    let vertices: Vec<Vertex> = settings
-        .uncertainty
-        .vertices()
-        .into_iter()
-        .map(|f| Vertex {
-            vertex: (!nominal_only).then_some(f),
-            plant: uncertainty::perturbed(&settings.bicycle.first_order, &f),
-        })
-        .collect();
+    let vertices = uncertainty::vertices(
+        &settings.uncertainty,
+        &settings.bicycle.first_order,
+        settings.decay_rate,
+    );
     let mut worst = Worsts {
         y_positive: Worst::new(),
         damping: Worst::new(),
@@ -184,7 +172,7 @@ fn check_point(
     let l_inv = chol.l().try_inverse().unwrap_or_else(Matrix4::zeros);
     let r = settings.r();
     for vertex in vertices {
-        let at = vertex.vertex;
+        let at = vertex.factors;
         let b = vertex.plant.b();
         let a = vertex.plant.a(v);
         let a_cl = a + b * gain;
@@ -195,8 +183,10 @@ fn check_point(
             } else {
                 1.0
             };
-            worst.damping.update(damping - settings.zeta, v, at);
-            worst.radius.update(r - modulus, v, at);
+            if vertex.region {
+                worst.damping.update(damping - settings.zeta, v, at);
+                worst.radius.update(r - modulus, v, at);
+            }
         }
         // L = A Y + B K_bar + (·)' ∓ rho dY/dv, congruence by L_Y⁻¹ (Y = L_Y L_Y').
         let acl_y = a * y + b * k_bar;

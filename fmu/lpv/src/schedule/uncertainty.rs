@@ -27,8 +27,9 @@ pub const GROUPS: usize = 4;
 /// The groups' names, in the order of [`Uncertainty::bounds`] and of a vertex's factors.
 pub const GROUP_NAMES: [&str; GROUPS] = ["gravity", "speed_squared", "speed", "input"];
 
-/// Relative bounds per coefficient group; 0 means known exactly.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// Relative bounds per coefficient group (0 means known exactly), and what is
+/// certified at the vertices.
+#[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Uncertainty {
@@ -44,6 +45,50 @@ pub struct Uncertainty {
     /// Bound on the relative error of `B` (the steer-torque input).
     #[cfg_attr(feature = "serde", serde(default))]
     pub input: f64,
+    /// Decay rate `alpha` (1/s) of (9) at the vertices; `None`: the nominal `decay_rate`.
+    /// A smaller one certifies robust stability while the nominal model keeps its
+    /// performance.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub decay_rate: Option<f64>,
+    /// Whether the pole region (10)–(11) is imposed at the vertices too; otherwise
+    /// on the nominal model only.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default = "yes", skip_serializing_if = "is_true")
+    )]
+    pub region: bool,
+}
+
+#[cfg(feature = "serde")]
+fn yes() -> bool {
+    true
+}
+
+#[cfg(feature = "serde")]
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+impl Default for Uncertainty {
+    fn default() -> Self {
+        Uncertainty::from_bounds([0.0; GROUPS])
+    }
+}
+
+/// One plant whose LMIs are imposed and checked, with what is asked of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vertex {
+    /// Its group factors; `None` for the nominal model.
+    pub factors: Option<Factors>,
+    /// The plant.
+    pub plant: FirstOrder,
+    /// The decay rate of (9) there (1/s).
+    pub decay_rate: f64,
+    /// Whether the pole region (10)–(11) is imposed there.
+    pub region: bool,
 }
 
 /// One vertex of the box: the factor `1 ± bound` of each group, in [`GROUP_NAMES`] order.
@@ -62,6 +107,8 @@ impl Uncertainty {
             speed_squared: b[1],
             speed: b[2],
             input: b[3],
+            decay_rate: None,
+            region: true,
         }
     }
 
@@ -91,6 +138,38 @@ impl Uncertainty {
             })
             .collect()
     }
+}
+
+/// The plants the LMIs are imposed on and the verification checks: the vertices
+/// of `uncertainty` around `nominal`, and the nominal model itself when more is
+/// asked of it than of the vertices (a larger decay rate, or the region only there;
+/// otherwise it is a convex combination of the vertices and needs no LMIs of its own).
+pub fn vertices(uncertainty: &Uncertainty, nominal: &FirstOrder, decay_rate: f64) -> Vec<Vertex> {
+    if uncertainty.is_none() {
+        return vec![Vertex {
+            factors: None,
+            plant: *nominal,
+            decay_rate,
+            region: true,
+        }];
+    }
+    let vertex_rate = uncertainty.decay_rate.unwrap_or(decay_rate);
+    let own = vertex_rate < decay_rate || !uncertainty.region;
+    let nominal_vertex = own.then_some(Vertex {
+        factors: None,
+        plant: *nominal,
+        decay_rate,
+        region: true,
+    });
+    nominal_vertex
+        .into_iter()
+        .chain(uncertainty.vertices().into_iter().map(|f| Vertex {
+            factors: Some(f),
+            plant: perturbed(nominal, &f),
+            decay_rate: vertex_rate,
+            region: uncertainty.region,
+        }))
+        .collect()
 }
 
 /// `first_order` with each group scaled by its factor (the roll input `E` is a
@@ -134,6 +213,7 @@ mod tests {
             input: 0.1,
             ..Uncertainty::default()
         };
+        assert!(u.region && u.decay_rate.is_none());
         let v = u.vertices();
         assert_eq!(v.len(), 4);
         assert!(v.contains(&[0.8, 1.0, 1.0, 1.1]) && v.contains(&[1.2, 1.0, 1.0, 0.9]));
@@ -156,6 +236,30 @@ mod tests {
         let g = perturbed(&paper::FIRST_ORDER, &[1.5, 1.0, 1.0, 1.0]);
         assert_eq!(g.a(0.0)[(2, 0)], 13.67 * 1.5);
         assert_eq!(g.a(2.0)[(3, 3)], paper::FIRST_ORDER.a(2.0)[(3, 3)]);
+    }
+
+    #[test]
+    fn the_nominal_model_gets_its_own_lmis_only_when_more_is_asked_of_it() {
+        let fo = paper::FIRST_ORDER;
+        assert_eq!(vertices(&Uncertainty::default(), &fo, 2.0).len(), 1);
+        let u = Uncertainty::uniform(0.1);
+        let all = vertices(&u, &fo, 2.0);
+        assert_eq!(all.len(), 16);
+        assert!(all
+            .iter()
+            .all(|v| v.factors.is_some() && v.decay_rate == 2.0 && v.region));
+        let relaxed = Uncertainty {
+            decay_rate: Some(0.5),
+            region: false,
+            ..u
+        };
+        let all = vertices(&relaxed, &fo, 2.0);
+        assert_eq!(all.len(), 17);
+        assert_eq!(
+            (all[0].factors, all[0].decay_rate, all[0].region),
+            (None, 2.0, true)
+        );
+        assert!(all[1..].iter().all(|v| v.decay_rate == 0.5 && !v.region));
     }
 
     #[test]
