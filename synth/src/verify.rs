@@ -252,3 +252,34 @@ fn spectral_radius(moduli: impl Iterator<Item = f64>) -> f64 {
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sampled_decay_of_a_known_loop_is_its_continuous_rate() {
+        // x' = -c x with no feedback: exp(-c T) per step, so -ln(radius)/T = c
+        // exactly, with or without the delay (whose extra pole sits at 0).
+        let a = Matrix4::from_diagonal_element(-3.0);
+        let b = Vector4::new(0.0, 0.0, 1.0, 2.0);
+        for delay in [false, true] {
+            let d = sampled_decay(&a, &b, &RowVector4::zeros(), 0.05, delay);
+            assert!((d - 3.0).abs() < 1e-12, "{d}");
+        }
+        // A scalar loop x' = u, u = -k x: radius |1 - k T| undelayed; with one
+        // sample of delay z² - z + k T = 0, whose roots have modulus √(k T) when complex.
+        let mut a = Matrix4::from_diagonal_element(-100.0);
+        a[(0, 0)] = 0.0;
+        let b = Vector4::new(1.0, 0.0, 0.0, 0.0);
+        let gain = RowVector4::new(-5.0, 0.0, 0.0, 0.0);
+        let t = 0.1;
+        let undelayed = sampled_decay(&a, &b, &gain, t, false);
+        assert!((undelayed + (0.5f64).ln() / t).abs() < 1e-9, "{undelayed}");
+        let delayed = sampled_decay(&a, &b, &gain, t, true);
+        assert!(
+            (delayed + (0.5f64).sqrt().ln() / t).abs() < 1e-9,
+            "{delayed}"
+        );
+    }
+}

@@ -9,16 +9,19 @@ fn default_synthesis_passes_verification_and_matches_the_committed_file() {
     let settings = Settings::default();
     let fresh = synth::synthesize(&settings).expect("the default synthesis succeeds and verifies");
     let ver = &fresh.verification;
-    // The decay-rate margin alpha is imposed on the grid; between grid points the
-    // interpolant may lose a little of it but must keep most.
-    assert!(
-        ver.lyapunov_plus_rho.margin > 0.5 * settings.decay_rate,
-        "{ver:?}"
-    );
-    assert!(
-        ver.lyapunov_minus_rho.margin > 0.5 * settings.decay_rate,
-        "{ver:?}"
-    );
+    // The decay-rate margin is imposed on the grid (alpha on the nominal model, the
+    // set's rate at its vertices, where the worst margin lies); between grid points
+    // the interpolant may lose a little of it but must keep most.
+    let vertex_rate = settings
+        .uncertainty
+        .decay_rate
+        .expect("the default set has its own rate");
+    assert_eq!(ver.vertices, 17, "16 vertices and the nominal model");
+    for worst in [ver.lyapunov_plus_rho, ver.lyapunov_minus_rho] {
+        assert!(worst.margin > 0.5 * vertex_rate, "{ver:?}");
+        assert!(worst.vertex.is_some(), "{ver:?}");
+    }
+    assert!(ver.failures().is_empty(), "{ver:?}");
     assert!(
         ver.damping.margin >= 0.0 && ver.radius.margin >= 0.0,
         "{ver:?}"

@@ -128,7 +128,7 @@ impl Default for Settings {
             allow_uncontrollable: false,
             verify_refinement: 20,
             bicycle: Bicycle::paper(),
-            uncertainty: Uncertainty::default(),
+            uncertainty: Uncertainty::default_design(),
             sample_period: DEFAULT_SAMPLE_PERIOD,
             computation_delay: false,
         }

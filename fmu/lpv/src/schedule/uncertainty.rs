@@ -95,6 +95,19 @@ pub struct Vertex {
 pub type Factors = [f64; GROUPS];
 
 impl Uncertainty {
+    /// The default design's set (synth/README.md, "Robustness"): ±20 % on every
+    /// group, certified with decay rate 0.05 1/s at the vertices; the pole region
+    /// and the nominal decay rate are imposed on the nominal model. Certifying the
+    /// region or alpha = 2 at every vertex as well is infeasible or needs gains that
+    /// saturate the actuator in the paper's tests.
+    pub fn default_design() -> Uncertainty {
+        Uncertainty {
+            decay_rate: Some(0.05),
+            region: false,
+            ..Uncertainty::uniform(0.2)
+        }
+    }
+
     /// The same bound on every group.
     pub fn uniform(bound: f64) -> Uncertainty {
         Uncertainty::from_bounds([bound; GROUPS])
