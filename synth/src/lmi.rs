@@ -502,9 +502,17 @@ mod tests {
         assert_eq!(a.merged(), vec![(1, 2.5)]);
     }
 
+    /// The default settings without an uncertainty set: one plant per grid point.
+    fn nominal() -> Settings {
+        Settings {
+            uncertainty: lpv::schedule::Uncertainty::default(),
+            ..Settings::default()
+        }
+    }
+
     #[test]
     fn problem_size_grows_linearly_with_the_grid() {
-        let s = Settings::default();
+        let s = nominal();
         let (p1, _) = build(&s, &lpv::grid::speeds(1.0, 5.0, 10));
         let (p2, _) = build(&s, &lpv::grid::speeds(1.0, 5.0, 20));
         // Per point: 10 + 36 + 36 + 15 rows, per segment 4 × 10.
@@ -514,14 +522,14 @@ mod tests {
 
     #[test]
     fn every_vertex_gets_its_own_region_and_lyapunov_lmis_and_no_new_unknowns() {
-        let nominal = Settings::default();
+        let nominal = nominal();
         let robust = Settings {
             uncertainty: lpv::schedule::Uncertainty {
                 gravity: 0.1,
                 input: 0.1,
                 ..Default::default()
             },
-            ..Settings::default()
+            ..nominal.clone()
         };
         let grid = lpv::grid::speeds(1.0, 5.0, 10);
         let (p0, _) = build(&nominal, &grid);

@@ -28,6 +28,19 @@ fn bad_values_are_rejected_naming_flag_and_value() {
         (vec!["--grid", "ten"], "--grid", "ten"),
         (vec!["--objective", "best"], "--objective", "best"),
         (vec!["--solver", "scs"], "--solver", "scs"),
+        (vec!["--uncertainty", "1.5"], "--uncertainty", "1.5"),
+        (vec!["--uncertainty", "mass=0.1"], "--uncertainty", "mass"),
+        (
+            vec!["--uncertainty", "gravity=-0.1"],
+            "--uncertainty",
+            "-0.1",
+        ),
+        (
+            vec!["--vertex-decay-rate", "-1"],
+            "--vertex-decay-rate",
+            "-1",
+        ),
+        (vec!["--sample-period", "0"], "--sample-period", "0"),
     ] {
         let out = synth(&args);
         let msg = stderr(&out);
@@ -109,6 +122,11 @@ fn help_lists_every_flag() {
         "--objective",
         "--out",
         "--allow-uncontrollable",
+        "--uncertainty",
+        "--vertex-decay-rate",
+        "--nominal-region",
+        "--sample-period",
+        "--computation-delay",
     ] {
         assert!(text.contains(flag), "{flag} missing from --help");
     }
