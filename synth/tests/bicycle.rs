@@ -72,6 +72,9 @@ fn a_schedule_for_the_benchmark_bicycle_verifies_and_records_its_bicycle() {
         "benchmark",
         "--gamma",
         "8",
+        // The nominal design: the default's ±20 % set certifies a smaller decay at its vertices.
+        "--uncertainty",
+        "0",
         "--quiet",
         "--out",
         file.to_str().unwrap(),

@@ -25,6 +25,14 @@ fn assert_same_objective(case: &str, chain: &synth::Schedule, clarabel: &synth::
     );
 }
 
+/// The default settings without the uncertainty set.
+fn nominal() -> Settings {
+    Settings {
+        uncertainty: lpv::schedule::Uncertainty::default(),
+        ..Settings::default()
+    }
+}
+
 #[test]
 fn chain_and_clarabel_agree_on_the_default_lmis() {
     let settings = Settings::default();
@@ -63,7 +71,7 @@ fn an_infeasible_request_reaches_clarabels_certificate_through_the_chain_solver(
     let settings = Settings {
         omega_n: 1.0,
         allow_uncontrollable: true,
-        ..Settings::default()
+        ..nominal()
     };
     let options = SolveOptions {
         verbose: false,
@@ -85,10 +93,12 @@ fn an_infeasible_request_reaches_clarabels_certificate_through_the_chain_solver(
 
 #[test]
 fn chain_and_clarabel_agree_across_the_settings_space() {
-    // Coarse grids (N = 20) keep this quick; these are the solves only, not verified.
+    // Coarse grids (N = 20) and the nominal plant (one set of LMIs per point, not 17)
+    // keep this quick; these are the solves only, not verified. The default's
+    // uncertainty set is covered by `chain_and_clarabel_agree_on_the_default_lmis`.
     let base = Settings {
         intervals: 20,
-        ..Settings::default()
+        ..nominal()
     };
     let variants = [
         ("defaults", base.clone()),
