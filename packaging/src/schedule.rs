@@ -25,7 +25,10 @@ pub fn prepare(workspace: &Path, dist: &Path, synth_args: &[String]) -> Result<P
             synth::Schedule::from_json(&text).map_err(|e| format!("{}: {e}", default.display()))?;
         let verification = synth::verify(&schedule, &schedule.settings)
             .map_err(|e| format!("the committed default schedule fails verification: {e}"))?;
-        println!("{}", synth::cli::verification_report(&verification));
+        println!(
+            "{}",
+            synth::cli::verification_report(&verification, schedule.settings.sample_period)
+        );
         // Rewritten only when it changed: the controller's build script reruns when the
         // file's time changes, and that would relink the controller for every platform.
         if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
