@@ -23,6 +23,7 @@ import numpy as np
 from riderless.analysis import margins, profiles, recovery, report, sensors, uncertainty
 from riderless.analysis.campaign import Campaign
 from riderless.analysis.design import Design, closed_loop_matrices, spectral_radius
+from riderless.analysis import runs
 from riderless.analysis.runs import execute
 from riderless.master import REPO_ROOT
 
@@ -96,8 +97,8 @@ def _fmu_runs(results) -> int:
 
 
 def run_sensors(design: Design, campaign: Campaign, seed: int) -> dict:
-    bias = sensors.bias_runs(design)
-    noise = sensors.noise_runs(design, seed)
+    bias = runs.bias_runs(design)
+    noise = runs.noise_runs(design, seed)
     results = campaign.map("sensors", execute, bias + noise, runs_per_task=lambda r: 1)
     return {
         "nominal": sensors.NOMINAL.to_json(),

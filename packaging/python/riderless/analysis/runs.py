@@ -13,6 +13,7 @@ import numpy as np
 
 from riderless import scenarios
 from riderless.analysis.campaign import closed_loop
+from riderless.analysis import sensors
 from riderless.analysis.sensors import SensorModel
 from riderless.metrics import SATURATION_RELATIVE_TOLERANCE
 
@@ -87,3 +88,31 @@ def recovered(result, T_max: float) -> bool:
     unsaturated = bool(np.all(held < T_max * (1.0 - SATURATION_RELATIVE_TOLERANCE)))
     tail = np.max(phi[last])
     return unsaturated and (tail == 0.0 or (tail < np.max(phi[before]) and tail < np.max(phi)))
+
+
+# --------------------------------------------------------------------------- the sensor campaigns
+
+
+def bias_runs(design, speeds=sensors.BIAS_SPEEDS) -> list:
+    """Roll-angle and gyro-rate biases at each speed, long enough to settle (sensors.summarize_bias)."""
+    out = []
+    for v in speeds:
+        for model in (SensorModel(phi_bias_deg=sensors.ROLL_BIAS_DEG), SensorModel(gyro_bias_deg_s=sensors.GYRO_BIAS_DEG_S)):
+            out.append(Run(str(design.dist), sensors.STEADY_DURATION, design.h, ("constant", float(v)), sensor=model))
+    return out
+
+
+def noise_runs(design, seed: int, speeds=sensors.NOISE_SPEEDS, model: SensorModel = sensors.NOMINAL) -> list:
+    """Noisy sensors at each speed, and the paper's tests B and C with exact and noisy sensors."""
+    seeds = np.random.SeedSequence([seed, 7]).spawn(len(speeds) + 2)
+    out = [
+        Run(str(design.dist), sensors.NOISE_DURATION, design.h, ("constant", float(v)), sensor=model, seed=s)
+        for v, s in zip(speeds, seeds, strict=False)
+    ]
+    # the paper's tests B and C (riderless.scenarios.B, C), with exact sensors and with these
+    for sensor, b_seed, c_seed in ((None, None, None), (model, seeds[-2], seeds[-1])):
+        out.append(Run(str(design.dist), 15.0, design.h, ("ramp", 1.7, 1.0, 14.0), phi0_deg=-2.25, sensor=sensor, seed=b_seed))
+        out.append(
+            Run(str(design.dist), 12.0, design.h, ("ramp", 2.1, 1.7, 12.0), slap=(26.0, 0.05, 0.0), sensor=sensor, seed=c_seed)
+        )
+    return out

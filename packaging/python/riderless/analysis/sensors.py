@@ -98,16 +98,6 @@ def steady_state(design, v: float, measured_offset: np.ndarray) -> np.ndarray:
     return np.linalg.solve(np.eye(4) - phi, bd[0] * (k @ measured_offset))
 
 
-def bias_runs(design, speeds=BIAS_SPEEDS) -> list:
-    from riderless.analysis.runs import Run  # noqa: PLC0415
-
-    out = []
-    for v in speeds:
-        for model in (SensorModel(phi_bias_deg=ROLL_BIAS_DEG), SensorModel(gyro_bias_deg_s=GYRO_BIAS_DEG_S)):
-            out.append(Run(str(design.dist), STEADY_DURATION, design.h, ("constant", float(v)), sensor=model))
-    return out
-
-
 def summarize_bias(design, run, result) -> dict:
     m = run.sensor
     offset = np.radians([m.phi_bias_deg, 0.0, m.gyro_bias_deg_s, 0.0])
@@ -132,23 +122,6 @@ def summarize_bias(design, run, result) -> dict:
 
 NOISE_SPEEDS = (1.0, 1.7, 3.0, 5.0)
 NOISE_DURATION = 20.0
-
-
-def noise_runs(design, seed: int, speeds=NOISE_SPEEDS, model: SensorModel = NOMINAL) -> list:
-    from riderless.analysis.runs import Run  # noqa: PLC0415
-
-    seeds = np.random.SeedSequence([seed, 7]).spawn(len(speeds) + 2)
-    out = [
-        Run(str(design.dist), NOISE_DURATION, design.h, ("constant", float(v)), sensor=model, seed=s)
-        for v, s in zip(speeds, seeds, strict=False)
-    ]
-    # the paper's tests B and C (riderless.scenarios.B, C), with exact sensors and with these
-    for sensor, b_seed, c_seed in ((None, None, None), (model, seeds[-2], seeds[-1])):
-        out.append(Run(str(design.dist), 15.0, design.h, ("ramp", 1.7, 1.0, 14.0), phi0_deg=-2.25, sensor=sensor, seed=b_seed))
-        out.append(
-            Run(str(design.dist), 12.0, design.h, ("ramp", 2.1, 1.7, 12.0), slap=(26.0, 0.05, 0.0), sensor=sensor, seed=c_seed)
-        )
-    return out
 
 
 def summarize_noise(design, run, result) -> dict:
