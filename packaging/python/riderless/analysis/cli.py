@@ -109,13 +109,13 @@ def run_sensors(design: Design, campaign: Campaign, seed: int) -> dict:
 
 def run_profiles(design: Design, campaign: Campaign) -> dict:
     triangle, switching = profiles.triangle_scan(design), profiles.switching_scan(design)
-    runs = profiles.confirmation_runs(design, triangle, switching)
-    results = campaign.map("profiles", execute, runs, runs_per_task=lambda r: 1)
+    confirmations = profiles.confirmation_runs(design, triangle, switching)
+    results = campaign.map("profiles", execute, confirmations, runs_per_task=lambda r: 1)
     return {
         "rho": design.rho,
         "triangle": triangle.to_json(),
         "switching": switching.to_json(),
-        "fmu_runs": [profiles.summarize_run(r, x) for r, x in zip(runs, results, strict=True)],
+        "fmu_runs": [profiles.summarize_run(r, x) for r, x in zip(confirmations, results, strict=True)],
     }
 
 
