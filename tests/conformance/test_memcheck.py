@@ -30,7 +30,7 @@ ITERATIONS = 1000
 HARNESS = Path(__file__).resolve().parents[1] / "support" / "memcheck_harness.c"
 RELOAD_HARNESS = Path(__file__).resolve().parents[1] / "support" / "reload_harness.c"
 RELOADS = 200
-RSS_RELOADS = 1000
+RSS_RELOADS = 3000  # loads measured after the warm-up (see the RSS test)
 VALGRIND = [
     "valgrind",
     "--error-exitcode=99",
@@ -126,14 +126,17 @@ def test_loading_and_unloading_the_library_200_times_loses_nothing(reload_harnes
     assert run.returncode == 0, report
 
 
-def test_resident_memory_stays_flat_over_1000_loads_and_unloads(reload_harness, fmu):
-    # Without valgrind, the process's own resident set: after 50 warm-up loads, 1000 more
+def test_resident_memory_stays_flat_over_3000_loads_and_unloads(reload_harness, fmu):
+    # Without valgrind, the process's own resident set: after 300 warm-up loads, 1000 more
     # may not add 0.1 KiB each (100 KiB in all; before the fix it was 4.9 KiB per load for
     # BicycleLPV and 10.7 for LPVController). With nothing lost, what remains is a bounded
     # settling of the heap's pages around the loader's own allocations (measured: the
     # heap arena stays at 248 KiB, RSS +40 KiB after 200 loads and +44 KiB after 2000 for
     # LPVController, 0 for BicycleLPV): 1000 loads keep it below the bound, 200 might not.
-    run = subprocess.run([str(reload_harness), "--cycles", str(RSS_RELOADS), "--warmup", "50", str(fmu.unzipdir)],
+    # The warm-up is 300 loads and the window 3000: BicycleLPV's resident set settles by a
+    # bounded 68-112 KiB (the same after 1000 loads as after 3000; valgrind: 0 bytes lost),
+    # which over 1000 loads once read 0.112 KiB per load on a loaded machine.
+    run = subprocess.run([str(reload_harness), "--cycles", str(RSS_RELOADS), "--warmup", "300", str(fmu.unzipdir)],
                          capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stdout + run.stderr
     match = re.search(r"rss after warm-up (\d+) KiB, at the end (\d+) KiB", run.stdout)

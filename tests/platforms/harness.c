@@ -6,7 +6,8 @@
  *   harness SCENARIO BICYCLE_LIB BICYCLE_GUID BICYCLE_VRS CONTROLLER_LIB CONTROLLER_GUID CONTROLLER_VRS
  *
  * SCENARIO: open_loop | speed_sweep | controller | closed_loop.
- * BICYCLE_VRS: value references of T_delta,T_phi,v,phi,delta,phi_dot,delta_dot (comma-separated).
+ * BICYCLE_VRS: value references of T_delta,T_phi,v,phi,delta,phi_dot,delta_dot,phi_0 (comma-separated;
+ *   the initial roll is set through the parameter phi_0, the states are calculated from it).
  * CONTROLLER_VRS: of phi,delta,phi_dot,delta_dot,v,T_delta,k_phi,k_delta,k_phi_dot,k_delta_dot.
  *
  * Every input is an integer expression divided once by an integer: one correctly rounded
@@ -184,7 +185,7 @@ static void parse_vrs(const char *list, fmi2ValueReference *out, size_t n) {
 }
 
 /* Bicycle value references by index in BICYCLE_VRS. */
-enum { B_T_DELTA, B_T_PHI, B_V, B_PHI, B_DELTA, B_PHI_DOT, B_DELTA_DOT, B_COUNT };
+enum { B_T_DELTA, B_T_PHI, B_V, B_PHI, B_DELTA, B_PHI_DOT, B_DELTA_DOT, B_PHI_0, B_COUNT };
 /* Controller value references by index in CONTROLLER_VRS. */
 enum { C_PHI, C_DELTA, C_PHI_DOT, C_DELTA_DOT, C_V, C_T_DELTA, C_K_PHI, C_COUNT = 10 };
 
@@ -208,7 +209,7 @@ int main(int argc, char **argv) {
 
     if (strcmp(scenario, "open_loop") == 0) {
         /* Fixed speed (one matrix exponential, cached), inputs changing every step. */
-        set1(&bicycle, b[B_PHI], 1.0 / 64.0);
+        set1(&bicycle, b[B_PHI_0], 1.0 / 64.0);
         set1(&bicycle, b[B_V], 2.0);
         initialize(&bicycle);
         for (int k = 0; k < 400; k++) {
@@ -221,7 +222,7 @@ int main(int argc, char **argv) {
         initialize(&controller);
     } else if (strcmp(scenario, "speed_sweep") == 0) {
         /* A new speed every step, so a new exact discretization (matrix exponential) every step. */
-        set1(&bicycle, b[B_PHI], 1.0 / 64.0);
+        set1(&bicycle, b[B_PHI_0], 1.0 / 64.0);
         initialize(&bicycle);
         for (int k = 0; k < 400; k++) {
             set1(&bicycle, b[B_V], (100 + k) / 100.0);
@@ -249,7 +250,7 @@ int main(int argc, char **argv) {
         /* The paper's test B: -2.25 deg roll at 1.7 m/s, the controller updated before the
          * plant at every sample (Gauss-Seidel), 15 s. */
         const double phi0 = -0.039269908169872414; /* -2.25 deg in rad */
-        set1(&bicycle, b[B_PHI], phi0);
+        set1(&bicycle, b[B_PHI_0], phi0);
         set1(&bicycle, b[B_V], 1.7);
         set1(&controller, c[C_V], 1.7);
         initialize(&bicycle);

@@ -22,7 +22,7 @@ import pytest
 from support.platforms import windows_path
 
 SCENARIOS = ["open_loop", "speed_sweep", "controller", "closed_loop"]
-BICYCLE_VARIABLES = ["T_delta", "T_phi", "v", "phi", "delta", "phi_dot", "delta_dot"]
+BICYCLE_VARIABLES = ["T_delta", "T_phi", "v", "phi", "delta", "phi_dot", "delta_dot", "phi_0"]
 CONTROLLER_VARIABLES = ["phi", "delta", "phi_dot", "delta_dot", "v", "T_delta",
                         "k_phi", "k_delta", "k_phi_dot", "k_delta_dot"]
 

@@ -71,7 +71,7 @@ def test_fmpy_runs_the_win64_binary_through_remoting_like_linux64(bicycle_fmu, t
     # Open loop at 2 m/s from 1 deg of roll with a steer torque: the bicycle moves, and every
     # value crosses the process boundary as a double (msgpack), so the run must equal the
     # native linux64 one bit for bit (test_platforms.py shows win64 computes linux64's bits).
-    settings = dict(start_values={"phi": np.radians(1.0), "v": 2.0, "T_delta": 0.05}, stop_time=2.0,
+    settings = dict(start_values={"phi_0": np.radians(1.0), "v": 2.0, "T_delta": 0.05}, stop_time=2.0,
                     step_size=0.01, output_interval=0.01, output=["phi", "delta", "phi_dot", "delta_dot"])
     native = simulate_fmu(str(bicycle_fmu.path), **settings)
     remoted = simulate_fmu(str(remote), **settings)

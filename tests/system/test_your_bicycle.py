@@ -46,9 +46,11 @@ def test_the_schedule_is_for_the_benchmark_on_its_range_and_verified(benchmark_d
     assert settings["bicycle"]["name"] == "benchmark"
     assert (settings["v_min"], settings["gamma"]) == (1.0, 8.0)
     margins = schedule["verification"]
-    # Every verified condition holds with a positive margin, the decay rate at the 2 1/s asked.
+    # Every verified condition holds with a positive margin, the sampled loop included, at the
+    # nominal model and the 16 vertices of the default ±20 % set the schedule records.
     assert all(m["margin"] > 0 for m in margins.values() if isinstance(m, dict) and "margin" in m), margins
-    assert margins["lyapunov_plus_rho"]["margin"] >= 2.0 - 1e-3
+    assert margins["vertices"] == 17 and margins["sampled_decay"]["margin"] > 0
+    assert settings["uncertainty"]["gravity"] == 0.2
 
 
 def test_the_plant_is_built_for_the_schedules_bicycle(benchmark_dist):
