@@ -149,14 +149,6 @@ fn variables() -> Vec<ScalarVariable> {
             .depends_on(&[])
             .description(what)
     };
-    let initial = |name: &str, vr: RealRef, unit: &str, display: &str, what: &str| {
-        ScalarVariable::real(name, vr)
-            .causality(C::Parameter)
-            .variability(V::Fixed)
-            .start_real(0.0)
-            .unit(unit, Some(display))
-            .description(what)
-    };
     // Model Exchange: x' = A(v) x + B T_delta + E T_phi, linear in x with
     // coefficients that depend on v, constant ones on the torques.
     let derivative = |state: &str, vr: RealRef, unit: &str| {
@@ -177,16 +169,18 @@ fn variables() -> Vec<ScalarVariable> {
                 "Time derivative of {state}, A(v) x + B T_delta + E T_phi"
             ))
     };
-    // The bicycle's canonical matrices: fixed, so that an importer can change the
-    // bicycle before initialization without rebuilding the FMU.
-    let parameter = |name: &str, vr: RealRef, unit: &str, start: f64, what: &str| {
-        ScalarVariable::real(name, vr)
-            .causality(C::Parameter)
-            .variability(V::Fixed)
-            .start_real(start)
-            .unit(unit, None)
-            .description(what)
-    };
+    // Fixed parameters: the initial state, and the bicycle's canonical matrices, so
+    // that an importer can change the bicycle before initialization without
+    // rebuilding the FMU.
+    let parameter =
+        |name: &str, vr: RealRef, unit: &str, display: Option<&str>, start: f64, what: &str| {
+            ScalarVariable::real(name, vr)
+                .causality(C::Parameter)
+                .variability(V::Fixed)
+                .start_real(start)
+                .unit(unit, display)
+                .description(what)
+        };
     let mut variables = vec![
         input(
             "T_delta",
@@ -214,10 +208,10 @@ fn variables() -> Vec<ScalarVariable> {
         state("delta", vr::DELTA, "rad", "deg", "Steer angle"),
         state("phi_dot", vr::PHI_DOT, "rad/s", "deg/s", "Roll rate"),
         state("delta_dot", vr::DELTA_DOT, "rad/s", "deg/s", "Steer rate"),
-        initial("phi_0", vr::PHI_0, "rad", "deg", "Initial roll angle phi(0)"),
-        initial("delta_0", vr::DELTA_0, "rad", "deg", "Initial steer angle delta(0)"),
-        initial("phi_dot_0", vr::PHI_DOT_0, "rad/s", "deg/s", "Initial roll rate phi_dot(0)"),
-        initial("delta_dot_0", vr::DELTA_DOT_0, "rad/s", "deg/s", "Initial steer rate delta_dot(0)"),
+        parameter("phi_0", vr::PHI_0, "rad", Some("deg"), 0.0, "Initial roll angle phi(0)"),
+        parameter("delta_0", vr::DELTA_0, "rad", Some("deg"), 0.0, "Initial steer angle delta(0)"),
+        parameter("phi_dot_0", vr::PHI_DOT_0, "rad/s", Some("deg/s"), 0.0, "Initial roll rate phi_dot(0)"),
+        parameter("delta_dot_0", vr::DELTA_DOT_0, "rad/s", Some("deg/s"), 0.0, "Initial steer rate delta_dot(0)"),
         derivative("phi", vr::DER_PHI, "rad/s"),
         derivative("delta", vr::DER_DELTA, "rad/s"),
         derivative("phi_dot", vr::DER_PHI_DOT, "rad/s2"),
@@ -229,6 +223,7 @@ fn variables() -> Vec<ScalarVariable> {
                 &parameter_name(k, i, j),
                 vr::matrix_entry(k, i, j),
                 unit,
+                None,
                 packaged_entry(k, i, j),
                 &format!(
                     "Canonical {what} {matrix}, row {} ({}), column {} ({})",
@@ -244,6 +239,7 @@ fn variables() -> Vec<ScalarVariable> {
         "g",
         vr::G,
         "m/s2",
+        None,
         packaged::CANONICAL.g,
         "Gravity, the factor of K0",
     ));
@@ -301,30 +297,40 @@ struct Cached {
 /// data that are not part of the FMU state.
 #[derive(Clone, Debug)]
 pub struct Bicycle {
-    /// The parameters' bicycle as last checked, and its first-order form.
-    bicycle: (Canonical, FirstOrder),
+    /// The bicycle the parameters described when last read, in both forms, or why
+    /// they describe none. Fixed parameters change only before and during
+    /// initialization or with an FMU state, so they are read then
+    /// ([`Model::calculate_initial`], [`Model::restore_state`]), not at every step.
+    bicycle: Result<(Canonical, FirstOrder), ModelError>,
     cache: Option<Cached>,
 }
 
 impl Default for Bicycle {
     fn default() -> Self {
         Bicycle {
-            bicycle: (packaged::CANONICAL, packaged::FIRST_ORDER),
+            bicycle: Ok((packaged::CANONICAL, packaged::FIRST_ORDER)),
             cache: None,
         }
     }
 }
 
 impl Bicycle {
-    /// The first-order form of the bicycle the parameters describe now. The fixed
-    /// parameters change only before initialization or with an FMU state, so this
-    /// is a comparison of 17 numbers except then.
-    fn plant(&mut self, values: &Values) -> Result<FirstOrder, ModelError> {
-        if canonical_of(values) != self.bicycle.0 {
-            self.bicycle = bicycle_of(values)?;
+    /// Reads the bicycle the parameters describe; the cached discretization goes
+    /// when it changes.
+    fn read_bicycle(&mut self, values: &Values) {
+        let same = matches!(&self.bicycle, Ok((c, _)) if *c == canonical_of(values));
+        if !same {
+            self.bicycle = bicycle_of(values);
             self.cache = None;
         }
-        Ok(self.bicycle.1)
+    }
+
+    /// The first-order form the model steps with, or why there is none.
+    fn plant(&self) -> Result<FirstOrder, ModelError> {
+        match &self.bicycle {
+            Ok((_, first_order)) => Ok(*first_order),
+            Err(e) => Err(e.clone()),
+        }
     }
 
     /// The discretization of `plant` (the model's own) for speed `v` and step `h`,
@@ -353,6 +359,7 @@ impl Model for Bicycle {
     }
 
     fn calculate_initial(&mut self, values: &mut Values) {
+        self.read_bicycle(values);
         values.set_group(vr::STATE, values.group(vr::INITIAL_STATE));
     }
 
@@ -362,13 +369,14 @@ impl Model for Bicycle {
         _time: f64,
         _log: &Logger,
     ) -> Result<(), ModelError> {
-        self.plant(values).map(|_| ())
+        self.read_bicycle(values);
+        self.plant().map(|_| ())
     }
 
     fn derivatives(&mut self, values: &mut Values) {
         // Parameters that describe no bicycle give no derivatives: NaN, which
         // fmi2GetDerivatives refuses (exitInitializationMode names the parameter).
-        let dx = match self.plant(values) {
+        let dx = match self.plant() {
             Ok(plant) => {
                 let x = Vector4::from(values.group(vr::STATE));
                 plant.a(values[vr::V]) * x
@@ -390,7 +398,7 @@ impl Model for Bicycle {
         let x = Vector4::from(values.group(vr::STATE));
         let u = Vector2::from(values.group(vr::TORQUES));
         let v = values[vr::V];
-        let plant = self.plant(values)?;
+        let plant = self.plant()?;
         let Some(discretization) = self.discretization(&plant, v, h) else {
             return Err(ModelError::error(format!(
                 "cannot step from t = {time} with v = {v} and h = {h}: the matrix A(v)·h is beyond what the exact discretization can compute (1-norm above {:e})",
@@ -410,8 +418,11 @@ impl Model for Bicycle {
 
     fn save_state(&self, _out: &mut Vec<u8>) {}
 
-    fn restore_state(&mut self, bytes: &[u8], _values: &Values) -> Option<()> {
-        // The parameters come back with the values; `plant` follows them.
+    fn restore_state(&mut self, bytes: &[u8], values: &Values) -> Option<()> {
+        // The parameters come back with the values. A state whose parameters
+        // describe no bicycle is restored and then refuses to step, as before it
+        // was saved (only a state from before initialization can be one).
+        self.read_bicycle(values);
         bytes.is_empty().then_some(())
     }
 }
