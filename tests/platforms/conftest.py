@@ -34,16 +34,17 @@ HARNESS_COMPILERS = {
 
 @dataclass(frozen=True)
 class PlatformBinaries:
-    """One platform's two binaries, extracted from the .fmu files."""
+    """One platform's binaries, extracted from the .fmu files."""
 
     folder: str
     bicycle: Path
     controller: Path
+    whipple: Path
 
 
 @pytest.fixture(scope="session")
 def platform_binaries(tmp_path_factory) -> dict[str, PlatformBinaries]:
-    """folder -> the two units' binaries for it; a platform missing from an FMU fails here."""
+    """folder -> the units' binaries for it; a platform missing from an FMU fails here."""
     root = tmp_path_factory.mktemp("platforms")
     paths: dict[str, dict[str, Path]] = {folder: {} for folder in PLATFORMS}
     for name in FMU_NAMES:
@@ -56,7 +57,7 @@ def platform_binaries(tmp_path_factory) -> dict[str, PlatformBinaries]:
                 target.write_bytes(archive.read(entry))
                 paths[folder][name] = target
     return {
-        folder: PlatformBinaries(folder, p["BicycleLPV"], p["LPVController"]) for folder, p in paths.items()
+        folder: PlatformBinaries(folder, p["BicycleLPV"], p["LPVController"], p["BicycleWhipple"]) for folder, p in paths.items()
     }
 
 

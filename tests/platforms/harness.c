@@ -4,11 +4,15 @@
  * compared bit for bit (tests/platforms/test_platforms.py).
  *
  *   harness SCENARIO BICYCLE_LIB BICYCLE_GUID BICYCLE_VRS CONTROLLER_LIB CONTROLLER_GUID CONTROLLER_VRS
+ *   harness whipple WHIPPLE_LIB WHIPPLE_GUID WHIPPLE_VRS
  *
  * SCENARIO: open_loop | speed_sweep | controller | closed_loop.
  * BICYCLE_VRS: value references of T_delta,T_phi,v,phi,delta,phi_dot,delta_dot,phi_0 (comma-separated;
  *   the initial roll is set through the parameter phi_0, the states are calculated from it).
  * CONTROLLER_VRS: of phi,delta,phi_dot,delta_dot,v,T_delta,k_phi,k_delta,k_phi_dot,k_delta_dot.
+ * WHIPPLE_VRS: of BicycleWhipple's T_delta,T_phi,T_drive,v_0,phi_0,phi,delta,phi_dot,delta_dot,v,x,y,
+ *   psi,pitch,x_front,y_front,energy (the nonlinear bicycle, whose integrator and trigonometry
+ *   are the platform-dependent parts worth comparing).
  *
  * Every input is an integer expression divided once by an integer: one correctly rounded
  * operation, so the harness feeds every platform the very same doubles (no libm call here:
@@ -189,11 +193,43 @@ enum { B_T_DELTA, B_T_PHI, B_V, B_PHI, B_DELTA, B_PHI_DOT, B_DELTA_DOT, B_PHI_0,
 /* Controller value references by index in CONTROLLER_VRS. */
 enum { C_PHI, C_DELTA, C_PHI_DOT, C_DELTA_DOT, C_V, C_T_DELTA, C_K_PHI, C_COUNT = 10 };
 
+/* BicycleWhipple value references by index in WHIPPLE_VRS: inputs, parameters, then outputs. */
+enum { W_T_DELTA, W_T_PHI, W_T_DRIVE, W_V_0, W_PHI_0, W_PHI, W_OUTPUTS = W_PHI, W_COUNT = 17 };
+
 static const double H = 0.01;
 
+/* The nonlinear bicycle alone: the benchmark from 4.5 m/s and a 1/64 rad roll, 6 s of steer and
+ * roll torques that change every step and a drive torque that speeds it up and slows it down,
+ * so the integrator takes steps of every size and the trigonometry sees many angles. */
+static int run_whipple(const char *lib, const char *guid, const char *vrs) {
+    fmi2ValueReference w[W_COUNT];
+    parse_vrs(vrs, w, W_COUNT);
+    unit_t whipple;
+    load(&whipple, "whipple", lib, guid);
+    set1(&whipple, w[W_PHI_0], 1.0 / 64.0);
+    set1(&whipple, w[W_V_0], 4.5);
+    initialize(&whipple);
+    double out[W_COUNT - W_OUTPUTS];
+    for (int k = 0; k < 600; k++) {
+        set1(&whipple, w[W_T_DELTA], ((k * 37) % 101 - 50) / 500.0);
+        set1(&whipple, w[W_T_PHI], ((k * 13) % 29 - 14) / 200.0);
+        set1(&whipple, w[W_T_DRIVE], (k < 300 ? 3.0 : -4.0) + ((k * 7) % 11 - 5) / 10.0);
+        step(&whipple, k * H, H);
+        get(&whipple, w + W_OUTPUTS, W_COUNT - W_OUTPUTS, out);
+        print_values("whipple", k, out, W_COUNT - W_OUTPUTS);
+    }
+    finish(&whipple);
+    fflush(stdout);
+    return failures ? 4 : 0;
+}
+
 int main(int argc, char **argv) {
+    if (argc == 5 && strcmp(argv[1], "whipple") == 0) {
+        return run_whipple(argv[2], argv[3], argv[4]);
+    }
     if (argc != 8) {
-        fprintf(stderr, "usage: %s SCENARIO BICYCLE_LIB GUID VRS CONTROLLER_LIB GUID VRS\n", argv[0]);
+        fprintf(stderr, "usage: %s SCENARIO BICYCLE_LIB GUID VRS CONTROLLER_LIB GUID VRS\n"
+                        "       %s whipple WHIPPLE_LIB GUID VRS\n", argv[0], argv[0]);
         return 1;
     }
     const char *scenario = argv[1];
@@ -267,7 +303,7 @@ int main(int argc, char **argv) {
             print_values(scenario, k, out, 5);
         }
     } else {
-        fprintf(stderr, "unknown scenario '%s' (open_loop, speed_sweep, controller, closed_loop)\n", scenario);
+        fprintf(stderr, "unknown scenario '%s' (open_loop, speed_sweep, controller, closed_loop, whipple)\n", scenario);
         return 1;
     }
     finish(&bicycle);

@@ -8,7 +8,11 @@ step), so any difference is a real one; it is reported with its size in ulps.
 
 Scenarios: open loop at a fixed speed (one cached matrix exponential), a speed sweep (a new
 speed, so a new exact discretization, every step), the controller on a fixed input sequence
-(inside and outside the schedule), and the closed loop of test B with both units in one process.
+(inside and outside the schedule), the closed loop of test B with both units in one process,
+and BicycleWhipple alone under changing steer, roll and drive torques ("whipple"). The nonlinear
+bicycle's trigonometry is its own (the libm crate, a pure-Rust port of musl's), not the
+platform's C library's: glibc's and msvcrt's sin need not agree to the last bit, and then no
+comparison could tell a real difference from theirs.
 """
 
 from __future__ import annotations
@@ -21,10 +25,12 @@ import pytest
 
 from support.platforms import windows_path
 
-SCENARIOS = ["open_loop", "speed_sweep", "controller", "closed_loop"]
+SCENARIOS = ["open_loop", "speed_sweep", "controller", "closed_loop", "whipple"]
 BICYCLE_VARIABLES = ["T_delta", "T_phi", "v", "phi", "delta", "phi_dot", "delta_dot", "phi_0"]
 CONTROLLER_VARIABLES = ["phi", "delta", "phi_dot", "delta_dot", "v", "T_delta",
                         "k_phi", "k_delta", "k_phi_dot", "k_delta_dot"]
+WHIPPLE_VARIABLES = ["T_delta", "T_phi", "T_drive", "v_0", "phi_0", "phi", "delta", "phi_dot", "delta_dot",
+                     "v", "x", "y", "psi", "pitch", "x_front", "y_front", "energy"]
 
 
 def ordered(bits: int) -> int:
@@ -47,21 +53,25 @@ def parse(stdout: str) -> list[list[str]]:
 @pytest.fixture(scope="module")
 def run_harness(harnesses, platform_binaries, units, request):
     """(platform, scenario) -> the harness's rows, each run once."""
-    bicycle, controller = units["BicycleLPV"], units["LPVController"]
+    bicycle, controller, whipple = units["BicycleLPV"], units["LPVController"], units["BicycleWhipple"]
     vrs = (",".join(str(bicycle.value_refs[n]) for n in BICYCLE_VARIABLES),
            ",".join(str(controller.value_refs[n]) for n in CONTROLLER_VARIABLES))
     guids = (bicycle.model_description.guid, controller.model_description.guid)
+    whipple_vrs = ",".join(str(whipple.value_refs[n]) for n in WHIPPLE_VARIABLES)
 
     @cache
     def run(platform: str, scenario: str) -> list[list[str]]:
         binaries = platform_binaries[platform]
-        if platform.startswith("win"):
-            wine = request.getfixturevalue("wine")
-            libs = (windows_path(binaries.bicycle), windows_path(binaries.controller))
-            args = (scenario, libs[0], guids[0], vrs[0], libs[1], guids[1], vrs[1])
-            done = wine.run(harnesses[platform], *args)
+        on_windows = platform.startswith("win")
+        path = windows_path if on_windows else str
+        if scenario == "whipple":
+            args = (scenario, path(binaries.whipple), whipple.model_description.guid, whipple_vrs)
         else:
-            args = (scenario, str(binaries.bicycle), guids[0], vrs[0], str(binaries.controller), guids[1], vrs[1])
+            libs = (path(binaries.bicycle), path(binaries.controller))
+            args = (scenario, libs[0], guids[0], vrs[0], libs[1], guids[1], vrs[1])
+        if on_windows:
+            done = request.getfixturevalue("wine").run(harnesses[platform], *args)
+        else:
             done = subprocess.run([str(harnesses[platform]), *args], capture_output=True, text=True, timeout=300)
         assert done.returncode == 0, f"{platform} {scenario}: exit {done.returncode}\n{done.stderr[-3000:]}"
         rows = parse(done.stdout)
@@ -78,7 +88,8 @@ def test_linux64_scenario_is_a_real_trajectory(run_harness, scenario):
     assert len(rows) >= 400
     values = {tuple(row) for row in rows}
     assert len(values) > len(rows) // 2, f"{scenario}: the outputs barely change"
-    assert all(abs(as_double(v)) < 1e3 for row in rows for v in row), f"{scenario}: outputs not finite/bounded"
+    # 1e4: the largest magnitude any scenario has is BicycleWhipple's energy, about 1.8 kJ.
+    assert all(abs(as_double(v)) < 1e4 for row in rows for v in row), f"{scenario}: outputs not finite/bounded"
 
 
 @pytest.mark.parametrize("platform", ["linux32", "win64"])

@@ -18,7 +18,7 @@
 //! the choice of speeds: `Q = [T_phi, T_delta, −T_drive]`.
 
 use crate::geometry::{rate, Geometry, Kinematics, Twists};
-use crate::real::{Dual, Real};
+use crate::real::{sin_cos, Dual, Real};
 use crate::vector::{inverse3, solve3, M3, V3};
 use crate::EquationsError;
 
@@ -75,7 +75,7 @@ pub struct Motion {
 impl Motion {
     /// The rear contact's velocity `[x', y']` in the inertial frame (m/s).
     pub fn rear_contact_velocity(&self, psi: f64) -> [f64; 2] {
-        let (s, c) = psi.sin_cos();
+        let (s, c) = sin_cos(psi);
         [self.speed * c, self.speed * s]
     }
 }
@@ -258,7 +258,7 @@ impl Bicycle {
         });
         let accelerations = all_rates(u_dot, d_dot);
         let front = k.centres[3] + k.to_front_contact;
-        let (s, c) = state.psi.sin_cos();
+        let (s, c) = sin_cos(state.psi);
         let heading = |v: V3<f64>| [c * v.x - s * v.y, s * v.x + c * v.y, v.z];
         let centre_accelerations: [[f64; 3]; 4] = std::array::from_fn(|body| {
             let p = |j: usize| partials[j].linear[body].times(u_dot[j]);

@@ -9,7 +9,7 @@
 //! `R_H = R_B R_s(delta)`. At `psi = phi = theta = delta = 0` the body frames are
 //! the inertial one and the parameters of Table 1 are their coordinates.
 
-use crate::real::Real;
+use crate::real::{sin_cos, Real};
 use crate::vector::{M3, V3};
 use crate::EquationsError;
 use lpv::bicycle::Whipple;
@@ -50,7 +50,7 @@ impl Geometry {
     /// refused, naming the parameter and its value.
     pub fn new(p: &Whipple) -> Result<Geometry, EquationsError> {
         p.validate().map_err(EquationsError::Parameters)?;
-        let (sin_l, cos_l) = p.lambda.sin_cos();
+        let (sin_l, cos_l) = sin_cos(p.lambda);
         // Body coordinates from the rear wheel centre, which is r_R above the rear contact.
         let from_rear_centre = |x: f64, z: f64| V3::new(x, 0.0, z + p.r_R);
         let steer_point = from_rear_centre(p.w + p.c, 0.0);
@@ -142,7 +142,7 @@ impl FrontHeight {
 
     /// `F(theta)` and `F'(theta)`; `None` when the front wheel plane is horizontal.
     fn residual(&self, theta: f64) -> Option<(f64, f64)> {
-        let (s, c) = theta.sin_cos();
+        let (s, c) = sin_cos(theta);
         let a_z = self.z_of(self.axle, s, c);
         let da_z = self.z_of(self.axle, c, -s);
         let radial = 1.0 - a_z * a_z;
@@ -170,9 +170,9 @@ impl Geometry {
     /// pitch near the reference one does (the bicycle lies on the ground, or the
     /// front wheel cannot reach it).
     pub fn pitch(&self, phi: f64, delta: f64) -> Result<f64, EquationsError> {
-        let (sin_d, cos_d) = delta.sin_cos();
+        let (sin_d, cos_d) = sin_cos(delta);
         let steer = rotation_about(self.steer_axis, sin_d, cos_d);
-        let (sin_phi, cos_phi) = phi.sin_cos();
+        let (sin_phi, cos_phi) = sin_cos(phi);
         let height = FrontHeight {
             sin_phi,
             cos_phi,

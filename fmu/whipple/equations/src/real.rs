@@ -6,6 +6,14 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
+/// `(sin x, cos x)` of an `f64`, the same bits on every platform: the libm crate's, in Rust,
+/// not the platform C library's (glibc's and msvcrt's last bits differ, and the nonlinear
+/// bicycle's trajectories would then differ between its binaries).
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    libm::sincos(x)
+}
+
 /// A scalar the kinematics can be evaluated in.
 pub trait Real:
     Copy
@@ -38,7 +46,7 @@ impl Real for f64 {
     }
     #[inline]
     fn sin_cos(self) -> (f64, f64) {
-        f64::sin_cos(self)
+        sin_cos(self)
     }
     #[inline]
     fn sqrt(self) -> f64 {
@@ -118,7 +126,7 @@ impl Real for Dual {
     }
     #[inline]
     fn sin_cos(self) -> (Dual, Dual) {
-        let (s, c) = self.re.sin_cos();
+        let (s, c) = sin_cos(self.re);
         (Dual::new(s, c * self.du), Dual::new(c, -s * self.du))
     }
     #[inline]
@@ -133,6 +141,8 @@ impl Real for Dual {
 }
 
 #[cfg(test)]
+// The platform's own sin and cos (std's) are the independent reference here.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
 
@@ -149,8 +159,29 @@ mod tests {
         let den = 1.0 + x * x;
         let dnum = x.cos() * x.sqrt() + x.sin() / (2.0 * x.sqrt());
         let expected = (dnum * den - num * 2.0 * x) / (den * den);
-        assert_eq!(d.re, num / den);
-        // Both are a few roundings of the same formula.
-        assert!((d.du - expected).abs() <= 4.0 * f64::EPSILON * expected.abs());
+        // A few roundings of the same formula, with the two libraries' sin and cos each
+        // within an ulp of the true value.
+        assert!((d.re - num / den).abs() <= 4.0 * f64::EPSILON * (num / den).abs());
+        assert!((d.du - expected).abs() <= 8.0 * f64::EPSILON * expected.abs());
+    }
+
+    #[test]
+    fn sin_cos_is_as_accurate_as_the_platforms() {
+        // Over every angle the bicycle meets and beyond (yaw grows without bound), the libm
+        // crate's sin and cos are within ε·|value| (one or two ulps, by where the value lies
+        // in its binade) of the C library's: both are faithfully rounded.
+        let mut worst = 0.0_f64;
+        for k in -20_000..=20_000 {
+            let x = f64::from(k) * 1e-3 + 1e-7;
+            let (s, c) = sin_cos(x);
+            for (ours, theirs) in [(s, x.sin()), (c, x.cos())] {
+                let ulp = f64::EPSILON * theirs.abs().max(f64::MIN_POSITIVE);
+                worst = worst.max((ours - theirs).abs() / ulp);
+            }
+        }
+        assert!(
+            worst <= 1.0,
+            "libm's sin/cos differ from the platform's by {worst} ulp"
+        );
     }
 }
