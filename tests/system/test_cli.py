@@ -92,6 +92,19 @@ def test_fmpy_simulate_runs_the_plant_from_a_start_value(tmp_path):
     assert float(rows[0]["phi"]) == 0.01 and abs(float(rows[-1]["phi"])) > 0.01
 
 
+def test_fmpy_simulate_runs_the_nonlinear_bicycle_from_start_values(tmp_path):
+    rows = fmpy_simulate(built(DIST / "BicycleWhipple.fmu"), tmp_path / "whipple.csv", phi_0="0.05", v_0="5")
+    # 1 s at the default 0.01 s step, uncontrolled at 5 m/s (self-stable): the rear contact
+    # rides about 5 m along x; the roll, started at 0.05 rad, peaks near 0.075 rad in the first
+    # weave before it decays (measured over 3 s), far from a fall, and the speed, a state here,
+    # trades energy with the lean by about 0.015 m/s.
+    assert len(rows) == 101
+    assert float(rows[0]["phi"]) == 0.05 and float(rows[0]["v"]) == 5.0
+    assert max(abs(float(row["phi"])) for row in rows) < 0.1
+    assert all(abs(float(row["v"]) - 5.0) < 0.03 for row in rows)
+    assert 4.9 < float(rows[-1]["x"]) < 5.1, rows[-1]["x"]
+
+
 def test_fmpy_simulate_runs_the_controller_from_a_start_value(tmp_path):
     rows = fmpy_simulate(built(DIST / "LPVController.fmu"), tmp_path / "controller.csv", phi="0.01", v="2")
     # 1 s at the default 0.01 s step, the inputs held at their start values: T_delta = k_phi * phi at every sample.
