@@ -28,38 +28,88 @@ pub struct Command {
 /// Default output file of `synth` with no arguments.
 pub const DEFAULT_OUT: &str = "schedule.json";
 
-/// The usage text.
+/// How `--uncertainty` would be written for `u`: `none`, one bound for every group, or
+/// `GROUP=X,...` for the groups with a nonzero bound.
+fn uncertainty_spec(u: &Uncertainty) -> String {
+    let bounds = u.bounds();
+    if u.is_none() {
+        return "none".to_string();
+    }
+    if bounds.iter().all(|&b| b == bounds[0]) {
+        return format!("{}", bounds[0]);
+    }
+    GROUP_NAMES
+        .iter()
+        .zip(bounds)
+        .filter(|(_, b)| *b != 0.0)
+        .map(|(name, b)| format!("{name}={b}"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The usage text. Every default it states is formatted from the values a run without
+/// that flag uses ([`Settings::default`], [`Solver::default`]), so the two cannot drift;
+/// `tests/cli.rs` compares them with what the committed default schedule records.
 pub fn usage() -> String {
     let d = Settings::default();
+    let u = &d.uncertainty;
+    let vertex_decay = match u.decay_rate {
+        Some(rate) => format!("{rate}"),
+        None => "--decay-rate".to_string(),
+    };
+    let (nominal_mark, vertex_mark) = if u.region {
+        ("", " (default)")
+    } else {
+        (" (default)", "")
+    };
     format!(
         "synth: LPV gain schedule for the riderless bicycle from the LMIs (9)-(11)\n\n\
          usage: synth [options]          (synth bicycle --help: analyse a bicycle)\n\
          \x20 --gamma X          upper speed gamma, m/s (default {})\n\
          \x20 --v-min X          lower speed v_min, m/s (default {})\n\
-         \x20 --grid N           grid intervals N, h = (gamma - v_min)/N (default: h = 0.05 m/s)\n\
+         \x20 --grid N           grid intervals N, h = (gamma - v_min)/N (default: h = {} m/s, {} on [v_min, gamma] = [{}, {}])\n\
          \x20 --rho X            bound on |dv/dt|, m/s^2 (default {})\n\
          \x20 --zeta X           minimum damping ratio in (0, 1) (default {})\n\
          \x20 --omega-n X        natural-frequency bound, rad/s; r = omega_n / sin(acos zeta) (default {})\n\
-         \x20 --objective NAME   actuator-bound (default) or feasibility\n\
+         \x20 --objective NAME   actuator-bound or feasibility (default {})\n\
          \x20 --decay-rate X     decay-rate margin alpha in (9), 1/s (default {})\n\
          \x20 --lmi-margin X     margin epsilon of every strict LMI, scaled coordinates (default {})\n\
          \x20 --regularization X weight of mean(mu_j + trace Y_j) next to the worst bound (default {})\n\
-         \x20 --state-scale A,B,C,D  magnitudes of phi, delta (rad), phi_dot, delta_dot (rad/s) (default {:?})\n\
-         \x20 --uncertainty SPEC relative model error to certify: X (every group) or GROUP=X,... with groups\n\
-         \x20                    gravity, speed_squared, speed, input (e.g. 0.2 or gravity=0.2,input=0.1; default none)\n\
-         \x20 --vertex-decay-rate X  decay rate alpha of (9) at the vertices, 1/s (default: --decay-rate)\n\
-         \x20 --nominal-region   impose the pole region (10)-(11) on the nominal model only, not at the vertices\n\
+         \x20 --state-scale A,B,C,D  magnitudes of phi, delta (rad), phi_dot, delta_dot (rad/s) (default {})\n\
+         \x20 --uncertainty SPEC relative model error to certify: X (every group), GROUP=X,... with groups\n\
+         \x20                    gravity, speed_squared, speed, input, or 0 for none (default {})\n\
+         \x20 --vertex-decay-rate X  decay rate alpha of (9) at the vertices, 1/s (default {vertex_decay})\n\
+         \x20 --nominal-region   impose the pole region (10)-(11) on the nominal model only{nominal_mark}\n\
+         \x20 --vertex-region    impose the pole region (10)-(11) at the vertices too{vertex_mark}\n\
          \x20 --sample-period X  controller period T, s: verification checks the loop sampled at T (default {})\n\
          \x20 --computation-delay  verify the sampled loop with u_k applied one period late\n\
-         \x20 --bicycle NAME|FILE  the bicycle: paper (default), benchmark, paper-whipple, or a bicycle file (TOML; see synth bicycle)\n\
+         \x20 --bicycle NAME|FILE  the bicycle: paper, benchmark, paper-whipple, or a bicycle file (TOML; see\n\
+         \x20                    synth bicycle) (default {})\n\
          \x20 --allow-uncontrollable  synthesize even if the range contains a (nearly) uncontrollable speed\n\
-         \x20 --solver NAME      chain (default: banded interior point; Clarabel if it does not converge) or clarabel\n\
+         \x20 --solver NAME      chain (banded interior point; Clarabel if it does not converge) or clarabel\n\
+         \x20                    (default {})\n\
          \x20 --out FILE         schedule JSON (default {DEFAULT_OUT})\n\
          \x20 --problem-out FILE also write the scaled LMI data for bench/cvxpy_reference.py\n\
          \x20 --quiet            hide the solver's iteration log\n\
          \x20 --help             this text\n",
-        d.gamma, d.v_min, d.rho, d.zeta, d.omega_n, d.decay_rate, d.lmi_margin, d.regularization, d.state_scale,
-        d.sample_period
+        d.gamma,
+        d.v_min,
+        settings::DEFAULT_SPACING,
+        d.intervals,
+        d.v_min,
+        d.gamma,
+        d.rho,
+        d.zeta,
+        d.omega_n,
+        d.objective.name(),
+        d.decay_rate,
+        d.lmi_margin,
+        d.regularization,
+        d.state_scale.map(|x| x.to_string()).join(","),
+        uncertainty_spec(u),
+        d.sample_period,
+        d.bicycle.name,
+        Solver::default().name(),
     )
 }
 
@@ -184,6 +234,7 @@ pub fn parse(args: &[String]) -> Result<Command, SynthError> {
                 settings.uncertainty.decay_rate = Some(number(flag, &value()?)?)
             }
             "--nominal-region" => settings.uncertainty.region = false,
+            "--vertex-region" => settings.uncertainty.region = true,
             "--sample-period" => settings.sample_period = number(flag, &value()?)?,
             "--computation-delay" => settings.computation_delay = true,
             "--bicycle" => settings.bicycle = crate::bicycle_cli::load(&value()?)?,
@@ -359,4 +410,50 @@ pub fn run(cmd: &Command) -> Result<(), SynthError> {
     write(&cmd.out, &schedule.to_json()?)?;
     eprintln!("synth: verified schedule written to {}", cmd.out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parsed(args: &[&str]) -> Command {
+        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        match parse(&args) {
+            Ok(c) => c,
+            Err(e) => panic!("{args:?}: {e}"),
+        }
+    }
+
+    #[test]
+    fn the_region_flags_choose_where_the_pole_region_is_imposed() {
+        // The default design imposes it on the nominal model only; --vertex-region is the
+        // only way to ask for it at every vertex as well.
+        assert!(!parsed(&[]).settings.uncertainty.region);
+        assert!(parsed(&["--vertex-region"]).settings.uncertainty.region);
+        assert!(
+            !parsed(&["--vertex-region", "--nominal-region"])
+                .settings
+                .uncertainty
+                .region
+        );
+    }
+
+    #[test]
+    fn an_uncertainty_box_keeps_the_documented_vertex_decay_rate() {
+        let c = parsed(&["--uncertainty", "gravity=0.1"]);
+        assert_eq!(
+            c.settings.uncertainty.decay_rate,
+            Settings::default().uncertainty.decay_rate
+        );
+        assert_eq!(c.settings.uncertainty.bounds(), [0.1, 0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn the_uncertainty_spec_reads_back() {
+        for spec in ["0.2", "gravity=0.1,input=0.3"] {
+            let u = parse_uncertainty("--uncertainty", spec).unwrap_or_default();
+            assert_eq!(uncertainty_spec(&u), spec);
+        }
+        assert_eq!(uncertainty_spec(&Uncertainty::default()), "none");
+    }
 }

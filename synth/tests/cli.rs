@@ -131,3 +131,141 @@ fn help_lists_every_flag() {
         assert!(text.contains(flag), "{flag} missing from --help");
     }
 }
+
+/// `--flag ... (default X)` of every line of `synth --help` that states a default, joined
+/// with the line after it where the text continues there.
+fn documented_defaults() -> Vec<(String, String)> {
+    let out = synth(&["--help"]);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let mut entries: Vec<String> = Vec::new();
+    for line in text.lines() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with("--") {
+            entries.push(trimmed.to_string());
+        } else if let Some(last) = entries.last_mut() {
+            last.push(' ');
+            last.push_str(trimmed);
+        }
+    }
+    entries
+        .iter()
+        .filter_map(|entry| {
+            let flag = entry.split_whitespace().next()?.to_string();
+            let at = entry.rfind("(default")?;
+            let rest = &entry[at + "(default".len()..];
+            let value = rest
+                .split(')')
+                .next()?
+                .trim_start_matches([' ', ':'])
+                .trim();
+            Some((flag, value.to_string()))
+        })
+        .collect()
+}
+
+fn number_in(text: &str, flag: &str) -> f64 {
+    match text.parse::<f64>() {
+        Ok(x) => x,
+        Err(_) => panic!("{flag}: the documented default {text:?} is not a number"),
+    }
+}
+
+#[test]
+fn help_states_the_defaults_the_default_schedule_records() {
+    // The committed default schedule is what `synth` with no flags writes
+    // (tests/default_schedule.rs checks that); its settings are the defaults a user gets.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/schedule/default.json");
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let schedule: serde_json::Value =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let recorded = &schedule["settings"];
+    let number = |key: &str| match recorded[key].as_f64() {
+        Some(x) => x,
+        None => panic!("{path}: settings.{key} is not a number"),
+    };
+    let uncertainty = &recorded["uncertainty"];
+    let documented = documented_defaults();
+    let mut checked = Vec::new();
+    for (flag, value) in &documented {
+        match flag.as_str() {
+            "--gamma" | "--v-min" | "--rho" | "--zeta" | "--omega-n" | "--decay-rate"
+            | "--lmi-margin" | "--regularization" | "--sample-period" => {
+                let key = flag.trim_start_matches("--").replace('-', "_");
+                assert_eq!(number_in(value, flag), number(&key), "{flag}");
+            }
+            "--grid" => {
+                // "h = 0.05 m/s, 80 on [v_min, gamma] = [1, 5]"
+                let spacing = value
+                    .trim_start_matches("h =")
+                    .split_whitespace()
+                    .next()
+                    .unwrap_or_default();
+                assert_eq!(number_in(spacing, flag), number("h"), "{flag}: {value}");
+                let intervals = value.split(", ").nth(1).and_then(|s| s.split(' ').next());
+                assert_eq!(
+                    intervals.map(|n| number_in(n, flag)),
+                    Some(number("grid")),
+                    "{flag}: {value}"
+                );
+            }
+            "--objective" => assert_eq!(Some(value.as_str()), recorded["objective"].as_str()),
+            "--state-scale" => {
+                let documented: Vec<f64> = value.split(',').map(|x| number_in(x, flag)).collect();
+                let scale: Vec<f64> = recorded["state_scale"]
+                    .as_array()
+                    .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+                    .unwrap_or_default();
+                assert_eq!(documented, scale, "{flag}");
+            }
+            "--uncertainty" => {
+                // One bound for every group.
+                for group in ["gravity", "speed_squared", "speed", "input"] {
+                    assert_eq!(
+                        Some(number_in(value, flag)),
+                        uncertainty[group].as_f64(),
+                        "{flag}: {group}"
+                    );
+                }
+            }
+            "--vertex-decay-rate" => {
+                assert_eq!(
+                    Some(number_in(value, flag)),
+                    uncertainty["decay_rate"].as_f64()
+                )
+            }
+            "--nominal-region" | "--vertex-region" => {
+                // Marked "(default)": the region at the vertices is off or on.
+                let at_vertices = uncertainty["region"].as_bool().unwrap_or(true);
+                assert_eq!(flag == "--vertex-region", at_vertices, "{flag}");
+            }
+            "--solver" => assert_eq!(Some(value.as_str()), schedule["solver"]["name"].as_str()),
+            "--bicycle" | "--out" => {} // not settings of the synthesis: no record to compare
+            other => panic!("{other} states a default this test does not check: {value:?}"),
+        }
+        checked.push(flag.as_str());
+    }
+    // Every setting with a default is documented (a default left out of --help fails too).
+    for flag in [
+        "--gamma",
+        "--v-min",
+        "--grid",
+        "--rho",
+        "--zeta",
+        "--omega-n",
+        "--objective",
+        "--decay-rate",
+        "--lmi-margin",
+        "--regularization",
+        "--state-scale",
+        "--uncertainty",
+        "--vertex-decay-rate",
+        "--nominal-region",
+        "--sample-period",
+        "--solver",
+    ] {
+        assert!(
+            checked.contains(&flag),
+            "{flag} states no default in --help"
+        );
+    }
+}
