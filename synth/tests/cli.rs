@@ -107,27 +107,41 @@ fn an_infeasible_request_is_reported_as_infeasible() {
     assert!(!file.exists(), "no schedule may be written");
 }
 
+/// The flags whose default `synth --help` states.
+const FLAGS_WITH_DEFAULTS: [&str; 16] = [
+    "--gamma",
+    "--v-min",
+    "--grid",
+    "--rho",
+    "--zeta",
+    "--omega-n",
+    "--objective",
+    "--decay-rate",
+    "--lmi-margin",
+    "--regularization",
+    "--state-scale",
+    "--uncertainty",
+    "--vertex-decay-rate",
+    "--nominal-region",
+    "--sample-period",
+    "--solver",
+];
+
 #[test]
 fn help_lists_every_flag() {
     let out = synth(&["--help"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success());
-    for flag in [
-        "--gamma",
-        "--v-min",
-        "--grid",
-        "--rho",
-        "--zeta",
-        "--omega-n",
-        "--objective",
+    let others = [
         "--out",
         "--allow-uncontrollable",
-        "--uncertainty",
-        "--vertex-decay-rate",
-        "--nominal-region",
-        "--sample-period",
+        "--vertex-region",
         "--computation-delay",
-    ] {
+        "--bicycle",
+        "--problem-out",
+        "--quiet",
+    ];
+    for flag in FLAGS_WITH_DEFAULTS.iter().chain(&others) {
         assert!(text.contains(flag), "{flag} missing from --help");
     }
 }
@@ -245,24 +259,7 @@ fn help_states_the_defaults_the_default_schedule_records() {
         checked.push(flag.as_str());
     }
     // Every setting with a default is documented (a default left out of --help fails too).
-    for flag in [
-        "--gamma",
-        "--v-min",
-        "--grid",
-        "--rho",
-        "--zeta",
-        "--omega-n",
-        "--objective",
-        "--decay-rate",
-        "--lmi-margin",
-        "--regularization",
-        "--state-scale",
-        "--uncertainty",
-        "--vertex-decay-rate",
-        "--nominal-region",
-        "--sample-period",
-        "--solver",
-    ] {
+    for flag in FLAGS_WITH_DEFAULTS {
         assert!(
             checked.contains(&flag),
             "{flag} states no default in --help"
