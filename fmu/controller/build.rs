@@ -106,14 +106,16 @@ fn source(schedule: &Schedule, segments: &[Segment], sha256: &str) -> String {
     }
     let s = &schedule.settings;
     let settings = format!(
-        "gamma = {}, v_min = {}, grid = {}, rho = {}, zeta = {}, omega_n = {}, objective = {}",
+        "gamma = {}, v_min = {}, grid = {}, rho = {}, zeta = {}, omega_n = {}, objective = {}, sample period {} s; {}",
         s.gamma,
         s.v_min,
         s.intervals,
         s.rho,
         s.zeta,
         s.omega_n,
-        s.objective.name()
+        s.objective.name(),
+        s.sample_period,
+        s.uncertainty.certified(s.decay_rate)
     );
     line("];\n/// The synthesis settings, for the description and documentation.".into());
     line(format!("pub const SETTINGS: &str = {settings:?};"));

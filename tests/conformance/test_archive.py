@@ -39,3 +39,19 @@ def test_archive_layout(fmu):
         assert "documentation/index.html" in names
         documentation = archive.read("documentation/index.html").decode("utf-8")
     assert "<html" in documentation.lower(), "documentation/index.html is not an HTML page"
+
+
+def test_documentation_states_the_capabilities_the_description_declares(fmu):
+    """The page's opening says what an importer gets (Model Exchange or not, how many states,
+    instances per process): generated from the description, so it cannot contradict it."""
+    md = fmu.model_description
+    with zipfile.ZipFile(fmu.path) as archive:
+        page = archive.read("documentation/index.html").decode("utf-8")
+    if md.modelExchange is not None:
+        assert "FMI 2.0 Co-Simulation and Model Exchange" in page and "no Model Exchange" not in page
+        assert f"{md.numberOfContinuousStates} continuous states" in page
+        assert f"{md.numberOfEventIndicators} event indicators" in page
+    else:
+        assert "no Model Exchange" in page and "Co-Simulation and Model Exchange" not in page
+    once = md.coSimulation.canBeInstantiatedOnlyOncePerProcess
+    assert ("one instance per process" if once else "several instances per process") in page

@@ -76,3 +76,24 @@ def test_description_and_documentation_name_the_embedded_schedule(controller_fmu
     assert f"sha256 {sha256}" in controller_fmu.model_description.description
     with zipfile.ZipFile(controller_fmu.path) as archive:
         assert sha256 in archive.read("documentation/index.html").decode("utf-8")
+
+
+def test_description_and_documentation_name_the_certified_uncertainty_set(controller_fmu, schedule_json):
+    """What most distinguishes a robust design, the model-error box it is certified for and what
+    holds at its vertices, is stated where a user looks, as the schedule records it."""
+    import json
+
+    settings = json.loads(schedule_json.read_text())["settings"]
+    uncertainty = settings.get("uncertainty", {})
+    bounds = [uncertainty.get(g, 0.0) for g in ("gravity", "speed_squared", "speed", "input")]
+    with zipfile.ZipFile(controller_fmu.path) as archive:
+        page = archive.read("documentation/index.html").decode("utf-8")
+    for text in (controller_fmu.model_description.description, page):
+        if not any(bounds):
+            assert "no model error certified" in text
+            continue
+        assert all(b == bounds[0] for b in bounds), "the default design's box is uniform"
+        assert f"certified for +-{bounds[0] * 100:g} % on each of gravity, speed_squared, speed, input" in text
+        assert f"decay rate >= {uncertainty.get('decay_rate', settings['decay_rate']):g} 1/s at the vertices" in text
+        region = "at every vertex too" if uncertainty.get("region", True) else "on the nominal model only"
+        assert f"the pole region (10)-(11) {region}" in text

@@ -94,6 +94,11 @@ pub struct Vertex {
 /// One vertex of the box: the factor `1 ± bound` of each group, in [`GROUP_NAMES`] order.
 pub type Factors = [f64; GROUPS];
 
+/// A relative bound in percent, without the binary noise of `0.07 * 100` (7.000000000000001).
+fn percent(bound: f64) -> f64 {
+    (bound * 1e11).round() / 1e9
+}
+
 impl Uncertainty {
     /// The default design's set (synth/README.md, "Robustness"): ±20 % on every
     /// group, certified with decay rate 0.05 1/s at the vertices; the pole region
@@ -123,6 +128,50 @@ impl Uncertainty {
             decay_rate: None,
             region: true,
         }
+    }
+
+    /// What a design with this set is certified for, in words, for documentation: the
+    /// box and what holds at its vertices, or that the model was taken as exact.
+    /// `nominal_decay_rate` is the design's `decay_rate`.
+    pub fn certified(&self, nominal_decay_rate: f64) -> String {
+        if self.is_none() {
+            return format!(
+                "the nominal model only (no model error certified), decay rate {nominal_decay_rate} 1/s"
+            );
+        }
+        let bounds = self.bounds();
+        let groups: Vec<&str> = GROUP_NAMES
+            .iter()
+            .zip(bounds)
+            .filter(|(_, b)| *b != 0.0)
+            .map(|(name, _)| *name)
+            .collect();
+        let box_text = if bounds.iter().all(|&b| b == bounds[0]) {
+            format!(
+                "+-{} % on each of {}",
+                percent(bounds[0]),
+                groups.join(", ")
+            )
+        } else {
+            GROUP_NAMES
+                .iter()
+                .zip(bounds)
+                .filter(|(_, b)| *b != 0.0)
+                .map(|(name, b)| format!("+-{} % on {name}", percent(b)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let vertex_decay = self.decay_rate.unwrap_or(nominal_decay_rate);
+        let region = if self.region {
+            "the pole region (10)-(11) at every vertex too"
+        } else {
+            "the pole region (10)-(11) on the nominal model only"
+        };
+        format!(
+            "certified for {box_text} ({} vertices): decay rate >= {vertex_decay} 1/s at the vertices, \
+             {nominal_decay_rate} 1/s on the nominal model, {region}",
+            1usize << groups.len()
+        )
     }
 
     /// The bounds in [`GROUP_NAMES`] order.
@@ -216,6 +265,26 @@ pub fn describe(factors: &Factors) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_certified_set_reads_as_the_default_design_is() {
+        let text = Uncertainty::default_design().certified(2.0);
+        assert_eq!(
+            text,
+            "certified for +-20 % on each of gravity, speed_squared, speed, input (16 vertices): \
+             decay rate >= 0.05 1/s at the vertices, 2 1/s on the nominal model, the pole region \
+             (10)-(11) on the nominal model only"
+        );
+        let two = Uncertainty::from_bounds([0.07, 0.0, 0.0, 0.1]).certified(1.0);
+        assert!(
+            two.starts_with("certified for +-7 % on gravity, +-10 % on input (4 vertices)"),
+            "{two}"
+        );
+        assert!(two.contains("region (10)-(11) at every vertex"), "{two}");
+        assert!(Uncertainty::default()
+            .certified(2.0)
+            .contains("no model error"));
+    }
     use crate::plant::paper;
 
     #[test]
