@@ -9,7 +9,8 @@ Not a test: run `.venv/bin/python tests/bench/whipple_cost.py [path/to/BicycleWh
   12 per DOP853 step, one step per communication step at 10 ms (the integrator's tests).
 - Model Exchange: fmi2SetContinuousStates + fmi2GetDerivatives, against a bare fmpy call
   (fmi2GetContinuousStates) in the same run, best of REPS; their difference bounds the
-  derivative evaluation from above.
+  derivative evaluation from above. fmpy's ctypes calls cost about a microsecond each, so
+  the difference is rough: tests/bench/whipple_me.c times the same calls from C.
 """
 
 from __future__ import annotations

@@ -234,39 +234,3 @@ fn parameters_of_no_bicycle_are_refused_by_name() {
     p.I_Bxz = 6.0; // I_Bxx I_Bzz − I_Bxz² < 0
     assert!(Bicycle::new(&p).is_err());
 }
-
-#[test]
-#[ignore = "a timing, not a test: cargo test --release -p whipple-equations -- --ignored --nocapture"]
-fn time_one_evaluation() {
-    let bicycle = benchmark();
-    let state = State {
-        psi: 0.2,
-        phi: 0.1,
-        delta: -0.05,
-        phi_dot: 0.3,
-        delta_dot: -0.2,
-        theta_r_dot: -12.0,
-    };
-    let n: usize = std::env::var("N")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(200_000);
-    let mut best = f64::INFINITY;
-    for _ in 0..5 {
-        let start = std::time::Instant::now();
-        let mut sum = 0.0;
-        for i in 0..n {
-            let s = State {
-                phi: state.phi + 1e-9 * i as f64,
-                ..state
-            };
-            sum += bicycle
-                .motion(&s, &Torques::default())
-                .unwrap()
-                .accelerations[1];
-        }
-        best = best.min(start.elapsed().as_secs_f64() / n as f64);
-        assert!(sum.is_finite());
-    }
-    println!("one evaluation: {:.0} ns (best of 5 × {n})", best * 1e9);
-}
