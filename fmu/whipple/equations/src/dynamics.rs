@@ -106,34 +106,32 @@ fn all_rates<T: Real>(u: [T; 3], d: [T; 3]) -> [T; 6] {
     r
 }
 
-/// The rates with only the dependent rate `m` at 1.
-fn unit_dependent<T: Real>(m: usize) -> [T; 6] {
-    let mut d = [T::constant(0.0); 3];
-    d[m] = T::constant(1.0);
-    all_rates([T::constant(0.0); 3], d)
+/// The constraints' matrix of the dependent rates: the front contact's velocity per
+/// unit of each, as the columns.
+fn constraint_matrix(contact: &[V3<f64>; rate::COUNT]) -> M3<f64> {
+    M3::from_rows(DEPENDENT.map(|i| contact[i])).transpose()
 }
 
-/// The front contact's velocity per unit dependent rate, as the columns of a matrix.
-fn constraint_matrix<T: Real>(k: &Kinematics<T>) -> M3<T> {
-    let columns: [V3<T>; 3] = std::array::from_fn(|m| k.front_contact(&unit_dependent(m)));
-    M3::from_rows([columns[0], columns[1], columns[2]]).transpose()
+/// Why the dependent rates cannot be had.
+fn singular_constraints(state: &State) -> EquationsError {
+    EquationsError::Contact(format!(
+        "the front wheel's rolling constraints are singular at roll phi = {} rad, steer delta = {} rad",
+        state.phi, state.delta
+    ))
 }
 
 /// The dependent rates for the independent speeds `u` (zero velocity of the front
 /// wheel's point at the ground), or the error when the constraints are singular.
-fn dependent_rates<T: Real>(
-    k: &Kinematics<T>,
-    u: [T; 3],
+fn dependent_rates(
+    k: &Kinematics<f64>,
+    u: [f64; 3],
     state: &State,
-) -> Result<[T; 3], EquationsError> {
-    let a_d = constraint_matrix(k);
-    let b = -k.front_contact(&all_rates(u, [T::constant(0.0); 3]));
-    solve3(&a_d, b).map(components).ok_or_else(|| {
-        EquationsError::Contact(format!(
-            "the front wheel's rolling constraints are singular at roll phi = {} rad, steer delta = {} rad",
-            state.phi, state.delta
-        ))
-    })
+) -> Result<[f64; 3], EquationsError> {
+    let contact = k.contact_partials();
+    let b = -k.front_contact(&all_rates(u, [0.0; 3]));
+    solve3(&constraint_matrix(&contact), b)
+        .map(components)
+        .ok_or_else(|| singular_constraints(state))
 }
 
 impl Bicycle {
@@ -178,40 +176,30 @@ impl Bicycle {
         // The equations do not depend on the heading: evaluate at yaw 0.
         let k = Kinematics::<f64>::new(g, 0.0, state.phi, theta, state.delta);
         let u = [state.phi_dot, state.delta_dot, state.theta_r_dot];
-        // D, column by column: the dependent rates of each unit independent speed
-        // (one matrix inverted for the three), and the partial velocities, the
-        // twists of those rates.
+        // The constraints A_d d + B u = 0, whose columns are the front contact's
+        // velocity per unit rate; D = −A_d⁻¹ B column by column (one matrix
+        // inverted for the three), and the partial velocities, the twists of
+        // those rates.
         let units = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        let a_d = constraint_matrix(&k);
-        let singular = || {
-            EquationsError::Contact(format!(
-                "the front wheel's rolling constraints are singular at roll phi = {} rad, steer delta = {} rad",
-                state.phi, state.delta
-            ))
-        };
-        let a_d_inverse = inverse3(&a_d).ok_or_else(singular)?;
-        let d_columns: [[f64; 3]; 3] = units.map(|unit| {
-            components(a_d_inverse.apply(-k.front_contact(&all_rates(unit, [0.0; 3]))))
-        });
+        let contact = k.contact_partials();
+        let a_d_inverse =
+            inverse3(&constraint_matrix(&contact)).ok_or_else(|| singular_constraints(state))?;
+        let d_columns: [[f64; 3]; 3] =
+            INDEPENDENT.map(|i| components(a_d_inverse.apply(-contact[i])));
         let partials: [Twists<f64>; 3] =
             std::array::from_fn(|j| k.twists(&all_rates(units[j], d_columns[j])));
         let d: [f64; 3] = std::array::from_fn(|m| (0..3).map(|j| d_columns[j][m] * u[j]).sum());
         let rates = all_rates(u, d);
 
         // The same velocities along the motion, in dual numbers: their ε parts are
-        // the accelerations at u' = 0.
-        let moving = |x: f64, r: usize| Dual::new(x, rates[r]);
-        let kd = Kinematics::<Dual>::new(
-            g,
-            moving(0.0, rate::YAW),
-            moving(state.phi, rate::ROLL),
-            moving(theta, rate::PITCH),
-            moving(state.delta, rate::STEER),
-        );
-        let ud = u.map(Dual::constant);
-        let dd = dependent_rates(&kd, ud, state)?;
-        let twists = kd.twists(&all_rates(ud, dd));
-        let derivative = |v: V3<Dual>| V3::new(v.x.du, v.y.du, v.z.du);
+        // the accelerations at u' = 0. The constraints hold along it, so at fixed
+        // u the dependent rates change by A_d d' = −(A_d' d + B' u): the ε part of
+        // the contact velocity at constant rates.
+        let kd = k.moving(g, &rates);
+        let drift = kd.front_contact(&rates.map(Dual::constant)).derivative();
+        let d_drift = components(a_d_inverse.apply(-drift));
+        let dd: [Dual; 3] = std::array::from_fn(|m| Dual::new(d[m], d_drift[m]));
+        let twists = kd.twists(&all_rates(u.map(Dual::constant), dd));
 
         let mut mass = [[0.0; 3]; 3];
         let mut force = generalized_forces(torques);
@@ -225,9 +213,12 @@ impl Bicycle {
             let inertia = orientation * g.inertias[body] * orientation.transpose();
             let (omega, alpha0) = (
                 twists.angular[body].value(),
-                derivative(twists.angular[body]),
+                twists.angular[body].derivative(),
             );
-            let (velocity, a0) = (twists.linear[body].value(), derivative(twists.linear[body]));
+            let (velocity, a0) = (
+                twists.linear[body].value(),
+                twists.linear[body].derivative(),
+            );
             let spin = inertia.apply(omega);
             let applied_force = e_z.times(m * g.g) - a0.times(m);
             let inertial_torque = inertia.apply(alpha0) + omega.cross(spin);

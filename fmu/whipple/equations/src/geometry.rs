@@ -9,7 +9,7 @@
 //! `R_H = R_B R_s(delta)`. At `psi = phi = theta = delta = 0` the body frames are
 //! the inertial one and the parameters of Table 1 are their coordinates.
 
-use crate::real::Real;
+use crate::real::{Dual, Real};
 use crate::vector::{M3, V3};
 use crate::EquationsError;
 use lpv::bicycle::Whipple;
@@ -287,7 +287,6 @@ impl<T: Real> Kinematics<T> {
         let rear = yaw_roll * pitch;
         let steer = rotation_about(g.steer_axis, sd, cd);
         let front = rear * steer;
-        let e_z = V3::new(zero, zero, one);
         let front_axle = front.column(1);
         // From the rear contact to the rear wheel centre: r_R up in the wheel plane.
         let to_rear_centre = -yaw_roll.column(2).times(T::constant(g.r_rear));
@@ -296,9 +295,7 @@ impl<T: Real> Kinematics<T> {
         let steer_point = in_rear(V3::constant(g.steer_point));
         let front_frame = in_rear(g.steered_point(&steer, g.front_frame_centre));
         let front_centre = in_rear(g.steered_point(&steer, g.front_wheel_centre));
-        // The front wheel's lowest point: down, projected on its plane.
-        let down = e_z - front_axle.times(front_axle.z);
-        let to_front_contact = down.times(T::constant(g.r_front) / down.dot(down).sqrt());
+        let to_front_contact = lowest_point(front_axle, g.r_front);
         Kinematics {
             rear,
             front,
@@ -335,6 +332,26 @@ impl<T: Real> Kinematics<T> {
         (w_frame, w_rear_wheel, v_rear_centre, v_steer_point)
     }
 
+    /// The velocity of the front wheel's material point at the ground per unit of each
+    /// rate ([`rate`] order): the rate's axis crossed with the arm from that axis to
+    /// the contact, so that [`Kinematics::front_contact`] is their sum weighted by the
+    /// rates. The contact constraints' coefficients, without a call per rate.
+    pub fn contact_partials(&self) -> [V3<T>; rate::COUNT] {
+        let (zero, one) = (T::constant(0.0), T::constant(1.0));
+        // From the steer point, and from the rear contact (on the yaw, roll and pitch axes).
+        let wheel = self.front_centre + self.to_front_contact;
+        let arm = self.to_rear_centre + self.steer_point + wheel;
+        let mut p = [V3::new(zero, zero, zero); rate::COUNT];
+        p[rate::YAW] = V3::new(zero, zero, one).cross(arm);
+        p[rate::ROLL] = self.roll_axis.cross(arm);
+        p[rate::PITCH] = self.pitch_axis.cross(arm);
+        // The rear wheel turns about its axle through the rear wheel centre.
+        p[rate::REAR_WHEEL] = self.pitch_axis.cross(self.to_rear_centre);
+        p[rate::STEER] = self.steer_axis.cross(wheel);
+        p[rate::FRONT_WHEEL] = self.front_axle.cross(self.to_front_contact);
+        p
+    }
+
     /// The velocity of the front wheel's material point at the ground for rates `r`.
     pub fn front_contact(&self, r: &[T; rate::COUNT]) -> V3<T> {
         let (w_frame, _, _, v_steer_point) = self.rear_chain(r);
@@ -358,6 +375,71 @@ impl<T: Real> Kinematics<T> {
                 v_steer_point + w_front_frame.cross(self.front_frame),
                 v_steer_point + w_front_frame.cross(self.front_centre),
             ],
+        }
+    }
+}
+
+/// From the centre of a wheel of `radius` with this `axle` to its lowest point: down,
+/// projected on the wheel's plane.
+fn lowest_point<T: Real>(axle: V3<T>, radius: f64) -> V3<T> {
+    let e_z = V3::new(T::constant(0.0), T::constant(0.0), T::constant(1.0));
+    let down = e_z - axle.times(axle.z);
+    down.times(T::constant(radius) / down.dot(down).sqrt())
+}
+
+/// The vector `v` turning at the angular velocity `w`: its time derivative is `w × v`.
+fn turning(v: V3<f64>, w: V3<f64>) -> V3<Dual> {
+    V3::moving(v, w.cross(v))
+}
+
+/// The rotation `m` of a frame turning at `w`: each column turns.
+fn turning_frame(m: &M3<f64>, w: V3<f64>) -> M3<Dual> {
+    let columns = [0, 1, 2].map(|j| turning(m.column(j), w));
+    M3::from_rows(columns).transpose()
+}
+
+impl Kinematics<f64> {
+    /// These kinematics moving at the rates `r`, each vector with its time derivative
+    /// in the ε part: what [`Kinematics::new`] gives in dual numbers for angles
+    /// moving at `r`, from the frames' angular velocities instead (a vector fixed in
+    /// a frame turning at `w` changes by `w × v`), without the trigonometry and the
+    /// rotations again.
+    pub fn moving(&self, g: &Geometry, r: &[f64; rate::COUNT]) -> Kinematics<Dual> {
+        // The frames of the rotation sequence yaw, roll, pitch, steer.
+        let w_yaw = V3::new(0.0, 0.0, r[rate::YAW]);
+        let w_yaw_roll = w_yaw + self.roll_axis.times(r[rate::ROLL]);
+        let w_rear = w_yaw_roll + self.pitch_axis.times(r[rate::PITCH]);
+        let w_front = w_rear + self.steer_axis.times(r[rate::STEER]);
+        let to_rear_centre = turning(self.to_rear_centre, w_yaw_roll);
+        let frame = turning(self.frame, w_rear);
+        let steer_point = turning(self.steer_point, w_rear);
+        let front_frame = turning(self.front_frame, w_front);
+        let front_centre = turning(self.front_centre, w_front);
+        let front_axle = turning(self.front_axle, w_front);
+        Kinematics {
+            rear: turning_frame(&self.rear, w_rear),
+            front: turning_frame(&self.front, w_front),
+            centres: {
+                let rear_centre = to_rear_centre.derivative();
+                let steer_point = rear_centre + steer_point.derivative();
+                let derivatives = [
+                    rear_centre,
+                    rear_centre + frame.derivative(),
+                    steer_point + front_frame.derivative(),
+                    steer_point + front_centre.derivative(),
+                ];
+                std::array::from_fn(|i| V3::moving(self.centres[i], derivatives[i]))
+            },
+            to_front_contact: lowest_point(front_axle, g.r_front),
+            roll_axis: turning(self.roll_axis, w_yaw),
+            pitch_axis: turning(self.pitch_axis, w_yaw_roll),
+            steer_axis: turning(self.steer_axis, w_rear),
+            front_axle,
+            to_rear_centre,
+            frame,
+            steer_point,
+            front_frame,
+            front_centre,
         }
     }
 }
@@ -396,5 +478,74 @@ mod tests {
         }
         // Lying on the ground, the front wheel cannot be put on it by pitching.
         assert!(g.pitch(std::f64::consts::FRAC_PI_2, 0.0).is_err());
+    }
+
+    /// A general configuration and general rates (yaw, roll, pitch, rear wheel, steer,
+    /// front wheel).
+    fn general() -> (Geometry, Kinematics<f64>, [f64; rate::COUNT]) {
+        let g = Geometry::new(&Whipple::benchmark()).unwrap();
+        let (phi, delta) = (0.62, -0.23);
+        let theta = g.pitch(phi, delta).unwrap();
+        let k = Kinematics::<f64>::new(&g, 0.4, phi, theta, delta);
+        (g, k, [0.3, -0.7, 0.05, -9.0, 1.1, -8.0])
+    }
+
+    #[test]
+    fn the_contact_partials_are_the_front_contact_velocity_per_unit_rate() {
+        let (_, k, r) = general();
+        let partials = k.contact_partials();
+        let mut sum = V3::zero();
+        for (i, p) in partials.into_iter().enumerate() {
+            let mut unit = [0.0; rate::COUNT];
+            unit[i] = 1.0;
+            let e = p - k.front_contact(&unit);
+            assert!(e.dot(e).sqrt() < 1e-15, "rate {i}: {e:?}");
+            sum = sum + p.times(r[i]);
+        }
+        let e = sum - k.front_contact(&r);
+        assert!(e.dot(e).sqrt() < 1e-14, "{e:?}");
+    }
+
+    /// Every vector of the kinematics: the orientations' rows and all the arms and axes.
+    fn vectors<T: Real>(k: &Kinematics<T>) -> Vec<V3<T>> {
+        let mut v = vec![];
+        v.extend(k.rear.rows);
+        v.extend(k.front.rows);
+        v.extend(k.centres);
+        v.extend([
+            k.to_front_contact,
+            k.roll_axis,
+            k.pitch_axis,
+            k.steer_axis,
+            k.front_axle,
+            k.to_rear_centre,
+            k.frame,
+            k.steer_point,
+            k.front_frame,
+            k.front_centre,
+        ]);
+        v
+    }
+
+    #[test]
+    fn moving_kinematics_are_those_of_the_angles_in_dual_numbers() {
+        let (g, k, r) = general();
+        let (psi, phi, delta) = (0.4, 0.62, -0.23);
+        let theta = g.pitch(phi, delta).unwrap();
+        let at = |x: f64, i: usize| Dual::new(x, r[i]);
+        let dual = Kinematics::<Dual>::new(
+            &g,
+            at(psi, rate::YAW),
+            at(phi, rate::ROLL),
+            at(theta, rate::PITCH),
+            at(delta, rate::STEER),
+        );
+        let moving = k.moving(&g, &r);
+        for (i, (m, d)) in vectors(&moving).into_iter().zip(vectors(&dual)).enumerate() {
+            // The same operations on the values; the derivatives by another road.
+            assert_eq!(m.value(), d.value(), "vector {i}");
+            let e = m.derivative() - d.derivative();
+            assert!(e.dot(e).sqrt() < 1e-14, "vector {i}: {e:?}");
+        }
     }
 }

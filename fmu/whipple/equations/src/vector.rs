@@ -1,7 +1,7 @@
 //! Three-vectors and 3×3 matrices over any [`Real`]: the little linear algebra the
 //! kinematics need, written once for `f64` and dual numbers.
 
-use crate::real::Real;
+use crate::real::{Dual, Real};
 use std::ops::{Add, Mul, Neg, Sub};
 
 /// A vector of the inertial or a body frame (`x` forward, `y` right, `z` down).
@@ -60,6 +60,24 @@ impl<T: Real> V3<T> {
     #[inline]
     pub fn value(self) -> V3<f64> {
         V3::new(self.x.value(), self.y.value(), self.z.value())
+    }
+}
+
+impl V3<Dual> {
+    /// The vector `v` changing at the rate `dv`.
+    #[inline]
+    pub fn moving(v: V3<f64>, dv: V3<f64>) -> V3<Dual> {
+        V3::new(
+            Dual::new(v.x, dv.x),
+            Dual::new(v.y, dv.y),
+            Dual::new(v.z, dv.z),
+        )
+    }
+
+    /// The rate of change, without the values.
+    #[inline]
+    pub fn derivative(self) -> V3<f64> {
+        V3::new(self.x.du, self.y.du, self.z.du)
     }
 }
 
