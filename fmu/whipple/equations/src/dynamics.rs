@@ -172,9 +172,10 @@ impl Bicycle {
     /// accelerations, the speed, the front contact and the energy.
     pub fn motion(&self, state: &State, torques: &Torques) -> Result<Motion, EquationsError> {
         let g = &self.geometry;
-        let theta = g.pitch(state.phi, state.delta)?;
+        let at = g.roll_steer(state.phi, state.delta);
+        let theta = g.pitch_at(&at)?;
         // The equations do not depend on the heading: evaluate at yaw 0.
-        let k = Kinematics::<f64>::new(g, 0.0, state.phi, theta, state.delta);
+        let k = Kinematics::at_zero_yaw(g, &at, theta);
         let u = [state.phi_dot, state.delta_dot, state.theta_r_dot];
         // The constraints A_d d + B u = 0, whose columns are the front contact's
         // velocity per unit rate; D = −A_d⁻¹ B column by column (one matrix
@@ -226,7 +227,8 @@ impl Bicycle {
             let pw: [V3<f64>; 3] = std::array::from_fn(|j| partials[j].angular[body]);
             let ipw: [V3<f64>; 3] = pw.map(|w| inertia.apply(w));
             for j in 0..3 {
-                for l in 0..3 {
+                // Symmetric: the lower triangle is mirrored below.
+                for l in j..3 {
                     mass[j][l] += m * pv[j].dot(pv[l]) + pw[j].dot(ipw[l]);
                 }
                 force[j] += pv[j].dot(applied_force) - pw[j].dot(inertial_torque);
@@ -235,7 +237,11 @@ impl Bicycle {
             kinetic += 0.5 * (m * velocity.dot(velocity) + omega.dot(spin));
             potential -= m * g.g * k.centres[body].z;
         }
-        let mass = M3::from_rows(mass.map(|r| V3::new(r[0], r[1], r[2])));
+        let mass = M3::from_rows([
+            V3::new(mass[0][0], mass[0][1], mass[0][2]),
+            V3::new(mass[0][1], mass[1][1], mass[1][2]),
+            V3::new(mass[0][2], mass[1][2], mass[2][2]),
+        ]);
         let u_dot = solve3(&mass, V3::new(force[0], force[1], force[2])).ok_or_else(|| {
             EquationsError::Contact(format!(
                 "the mass matrix is singular at roll phi = {} rad, steer delta = {} rad",

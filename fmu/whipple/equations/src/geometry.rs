@@ -164,19 +164,35 @@ impl Geometry {
         s + rotation.apply(V3::constant(v - self.steer_point))
     }
 
+    /// A roll and steer angle with their trigonometry, for [`Geometry::pitch_at`]
+    /// and [`Kinematics::at_zero_yaw`] to share.
+    pub fn roll_steer(&self, phi: f64, delta: f64) -> RollSteer {
+        let (sin_delta, cos_delta) = delta.sin_cos();
+        RollSteer {
+            phi,
+            delta,
+            roll: phi.sin_cos(),
+            steer: rotation_about(self.steer_axis, sin_delta, cos_delta),
+        }
+    }
+
     /// The rear frame's pitch that puts the front wheel on the ground at roll `phi`
     /// and steer `delta`, to the last bits (Newton's method from the reference
     /// pitch 0, so the answer depends on the configuration only). An error when no
     /// pitch near the reference one does (the bicycle lies on the ground, or the
     /// front wheel cannot reach it).
     pub fn pitch(&self, phi: f64, delta: f64) -> Result<f64, EquationsError> {
-        let (sin_d, cos_d) = delta.sin_cos();
-        let steer = rotation_about(self.steer_axis, sin_d, cos_d);
-        let (sin_phi, cos_phi) = phi.sin_cos();
+        self.pitch_at(&self.roll_steer(phi, delta))
+    }
+
+    /// [`Geometry::pitch`] at a roll and steer whose trigonometry is done.
+    pub fn pitch_at(&self, at: &RollSteer) -> Result<f64, EquationsError> {
+        let (phi, delta, steer) = (at.phi, at.delta, &at.steer);
+        let (sin_phi, cos_phi) = at.roll;
         let height = FrontHeight {
             sin_phi,
             cos_phi,
-            centre: self.steered_point(&steer, self.front_wheel_centre),
+            centre: self.steered_point(steer, self.front_wheel_centre),
             axle: steer.apply(V3::new(0.0, 1.0, 0.0)),
             r_rear: self.r_rear,
             r_front: self.r_front,
@@ -205,6 +221,16 @@ impl Geometry {
         }
         Err(none())
     }
+}
+
+/// A roll `phi` and steer `delta` with the roll's sine and cosine and the steer
+/// rotation: the trigonometry the pitch and the kinematics both need, done once.
+#[derive(Clone, Copy, Debug)]
+pub struct RollSteer {
+    phi: f64,
+    delta: f64,
+    roll: (f64, f64),
+    steer: M3<f64>,
 }
 
 /// The rates of the configuration, in the order the kinematics use them.
@@ -263,10 +289,20 @@ pub struct Twists<T> {
 impl<T: Real> Kinematics<T> {
     /// The kinematics at yaw `psi`, roll `phi`, pitch `theta` and steer `delta`.
     pub fn new(g: &Geometry, psi: T, phi: T, theta: T, delta: T) -> Kinematics<T> {
-        let (sy, cy) = psi.sin_cos();
-        let (sr, cr) = phi.sin_cos();
-        let (sp, cp) = theta.sin_cos();
         let (sd, cd) = delta.sin_cos();
+        let steer = rotation_about(g.steer_axis, sd, cd);
+        Kinematics::of_rotations(g, psi.sin_cos(), phi.sin_cos(), theta.sin_cos(), steer)
+    }
+
+    /// The kinematics from the sines and cosines of yaw, roll and pitch and the
+    /// steer rotation.
+    fn of_rotations(
+        g: &Geometry,
+        (sy, cy): (T, T),
+        (sr, cr): (T, T),
+        (sp, cp): (T, T),
+        steer: M3<T>,
+    ) -> Kinematics<T> {
         let (zero, one) = (T::constant(0.0), T::constant(1.0));
         let yaw = M3::from_rows([
             V3::new(cy, -sy, zero),
@@ -285,7 +321,6 @@ impl<T: Real> Kinematics<T> {
         ]);
         let yaw_roll = yaw * roll;
         let rear = yaw_roll * pitch;
-        let steer = rotation_about(g.steer_axis, sd, cd);
         let front = rear * steer;
         let front_axle = front.column(1);
         // From the rear contact to the rear wheel centre: r_R up in the wheel plane.
@@ -399,6 +434,12 @@ fn turning_frame(m: &M3<f64>, w: V3<f64>) -> M3<Dual> {
 }
 
 impl Kinematics<f64> {
+    /// [`Kinematics::new`] at yaw 0, roll and steer `at` and pitch `theta`, bit for
+    /// bit, without their trigonometry again.
+    pub fn at_zero_yaw(g: &Geometry, at: &RollSteer, theta: f64) -> Kinematics<f64> {
+        Kinematics::of_rotations(g, (0.0, 1.0), at.roll, theta.sin_cos(), at.steer)
+    }
+
     /// These kinematics moving at the rates `r`, each vector with its time derivative
     /// in the ε part: what [`Kinematics::new`] gives in dual numbers for angles
     /// moving at `r`, from the frames' angular velocities instead (a vector fixed in
@@ -525,6 +566,19 @@ mod tests {
             k.front_centre,
         ]);
         v
+    }
+
+    #[test]
+    fn at_zero_yaw_the_shared_trigonometry_changes_no_bit() {
+        let g = Geometry::new(&Whipple::benchmark()).unwrap();
+        let (phi, delta) = (0.62, -0.23);
+        let at = g.roll_steer(phi, delta);
+        let theta = g.pitch_at(&at).unwrap();
+        assert_eq!(theta, g.pitch(phi, delta).unwrap());
+        assert_eq!(
+            vectors(&Kinematics::at_zero_yaw(&g, &at, theta)),
+            vectors(&Kinematics::<f64>::new(&g, 0.0, phi, theta, delta))
+        );
     }
 
     #[test]
