@@ -446,6 +446,48 @@ pub struct BicycleWhipple {
     integrator: Result<Dop853, ModelError>,
     /// The tolerance the integrator was made for.
     tolerance: f64,
+    /// The last motion Model Exchange asked for, to answer a repeated ask.
+    last: LastMotion,
+}
+
+/// The last motion computed and the state and torques it was computed at.
+///
+/// Model Exchange asks for the derivatives after every set, of the time, an input or
+/// the states, and importers set the time before the states at every step, so many
+/// asks repeat the last one. The motion is a function of the bicycle, the state and
+/// the torques alone: reused only where these are the same bits (and forgotten with
+/// the bicycle), it is the motion computed, so nothing depends on the call history.
+/// Not part of the FMU state for the same reason.
+#[derive(Clone, Debug, Default)]
+struct LastMotion(Option<([u64; 9], Motion)>);
+
+impl LastMotion {
+    fn key(state: &State, torques: &Torques) -> [u64; 9] {
+        [
+            state.psi,
+            state.phi,
+            state.delta,
+            state.phi_dot,
+            state.delta_dot,
+            state.theta_r_dot,
+            torques.t_delta,
+            torques.t_phi,
+            torques.t_drive,
+        ]
+        .map(f64::to_bits)
+    }
+
+    /// The motion kept for exactly this state and these torques.
+    fn at(&self, state: &State, torques: &Torques) -> Option<Motion> {
+        match &self.0 {
+            Some((key, m)) if *key == LastMotion::key(state, torques) => Some(*m),
+            _ => None,
+        }
+    }
+
+    fn keep(&mut self, state: &State, torques: &Torques, m: Motion) {
+        self.0 = Some((LastMotion::key(state, torques), m));
+    }
 }
 
 impl Default for BicycleWhipple {
@@ -455,6 +497,7 @@ impl Default for BicycleWhipple {
             bicycle: bicycle_of(&p).map(|b| (p, b)),
             integrator: integrator(DEFAULT_TOLERANCE),
             tolerance: DEFAULT_TOLERANCE,
+            last: LastMotion::default(),
         }
     }
 }
@@ -481,6 +524,7 @@ impl BicycleWhipple {
         let same = matches!(&self.bicycle, Ok((q, _)) if *q == p);
         if !same {
             self.bicycle = bicycle_of(&p).map(|b| (p, b));
+            self.last = LastMotion::default();
         }
         let tolerance = values[vr::TOLERANCE];
         if self.tolerance.to_bits() != tolerance.to_bits() {
@@ -501,6 +545,18 @@ impl BicycleWhipple {
         self.bicycle()?
             .motion(&state_of(y), torques)
             .map_err(|e| ModelError::error(contact_message(&e, y)))
+    }
+
+    /// [`BicycleWhipple::motion`], or the last one again where it was asked at the
+    /// same bits.
+    fn motion_again(&mut self, y: &Y, torques: &Torques) -> Result<Motion, ModelError> {
+        let state = state_of(y);
+        if let Some(m) = self.last.at(&state, torques) {
+            return Ok(m);
+        }
+        let m = self.motion(y, torques)?;
+        self.last.keep(&state, torques, m);
+        Ok(m)
     }
 
     /// The initial state from the initial-state parameters.
@@ -717,7 +773,7 @@ impl Model for BicycleWhipple {
 
     fn derivatives(&mut self, values: &mut Values, _time: f64) -> Result<(), ModelError> {
         let y: Y = values.group(vr::STATE);
-        let m = self.motion(&y, &torques_of(values))?;
+        let m = self.motion_again(&y, &torques_of(values))?;
         values.set_group(vr::DERIVATIVES, derivative_of(&y, &m));
         write_outputs(values, &y, &m);
         Ok(())
@@ -839,6 +895,38 @@ mod tests {
         );
         assert_eq!(other.set_fmu_state(copy), Fmi2Status::Ok);
         assert_eq!(run(&mut other), first);
+    }
+
+    #[test]
+    fn model_exchange_derivatives_do_not_depend_on_what_was_asked_before() {
+        let instance = || {
+            let mut i = Instance::<BicycleWhipple>::standalone_model_exchange("me").unwrap();
+            let mut info = fmi2::abi::Fmi2EventInfo::default();
+            assert_eq!(i.setup_experiment(0.0, None), Fmi2Status::Ok);
+            assert_eq!(i.enter_initialization_mode(), Fmi2Status::Ok);
+            assert_eq!(i.exit_initialization_mode(), Fmi2Status::Ok);
+            assert_eq!(i.new_discrete_states(Some(&mut info)), Fmi2Status::Ok);
+            assert_eq!(i.enter_continuous_time_mode(), Fmi2Status::Ok);
+            i
+        };
+        let derivatives = |i: &mut Instance<BicycleWhipple>, x: &[f64; 10]| {
+            assert_eq!(i.set_continuous_states(x), Fmi2Status::Ok);
+            let mut dx = [f64::NAN; 10];
+            assert_eq!(i.get_derivatives(&mut dx), Fmi2Status::Ok);
+            dx.map(f64::to_bits)
+        };
+        let a = [0.0, 0.0, 0.0, 0.1, 0.05, 0.0, 0.0, 0.2, -0.1, -7.0];
+        let b = [1.0, 0.5, 0.3, -0.2, 0.1, 2.0, 1.0, 0.4, 0.3, -12.0];
+        let mut i = instance();
+        let first = derivatives(&mut i, &a);
+        assert_eq!(i.set_time(0.5), Fmi2Status::Ok);
+        assert_eq!(derivatives(&mut i, &a), first);
+        let other = derivatives(&mut i, &b);
+        assert_eq!(derivatives(&mut i, &a), first);
+        assert_eq!(derivatives(&mut instance(), &b), other);
+        // An input changes the derivatives even at the same states.
+        assert_eq!(i.set_real(&[vr::T_DELTA.number()], &[1.0]), Fmi2Status::Ok);
+        assert_ne!(derivatives(&mut i, &a), first);
     }
 
     #[test]
