@@ -415,7 +415,7 @@ fn state_of(y: &Y) -> State {
 
 /// `y'` from the motion at `y`.
 fn derivative_of(y: &Y, m: &Motion) -> Y {
-    let [x_dot, y_dot] = m.rear_contact_velocity(y[2]);
+    let [x_dot, y_dot] = m.rear_contact_velocity;
     [
         x_dot,
         y_dot,

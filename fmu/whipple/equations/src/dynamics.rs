@@ -63,6 +63,9 @@ pub struct Motion {
     pub accelerations: [f64; 6],
     /// The rear contact's forward speed `v = −r_R (theta_R' + theta')` (m/s).
     pub speed: f64,
+    /// The rear contact's velocity `[x', y']` in the inertial frame (m/s): the speed
+    /// along the heading.
+    pub rear_contact_velocity: [f64; 2],
     /// The front contact from the rear one, inertial frame `[x, y]` (m).
     pub front_contact: [f64; 2],
     /// Kinetic plus potential energy, the ground at zero height (J).
@@ -70,14 +73,6 @@ pub struct Motion {
     /// The accelerations of the four centres of mass ([`crate::geometry::BODIES`]
     /// order), inertial frame (m/s²).
     pub centre_accelerations: [[f64; 3]; 4],
-}
-
-impl Motion {
-    /// The rear contact's velocity `[x', y']` in the inertial frame (m/s).
-    pub fn rear_contact_velocity(&self, psi: f64) -> [f64; 2] {
-        let (s, c) = psi.sin_cos();
-        [self.speed * c, self.speed * s]
-    }
 }
 
 const INDEPENDENT: [usize; 3] = [rate::ROLL, rate::STEER, rate::REAR_WHEEL];
@@ -261,11 +256,13 @@ impl Bicycle {
             let p = |j: usize| partials[j].linear[body].times(u_dot[j]);
             heading(centre_a0[body] + p(0) + p(1) + p(2))
         });
+        let speed = -g.r_rear * (rates[rate::REAR_WHEEL] + rates[rate::PITCH]);
         Ok(Motion {
             pitch: theta,
             rates,
             accelerations,
-            speed: -g.r_rear * (rates[rate::REAR_WHEEL] + rates[rate::PITCH]),
+            speed,
+            rear_contact_velocity: [speed * c, speed * s],
             front_contact: [c * front.x - s * front.y, s * front.x + c * front.y],
             energy: kinetic + potential,
             centre_accelerations,
