@@ -140,18 +140,24 @@ impl FrontHeight {
         self.sin_phi * v.y + self.cos_phi * (c * v.z - s * v.x)
     }
 
+    /// Its derivative with respect to the pitch: the roll's term `sin_phi v.y` does
+    /// not turn with the pitch.
+    fn dz_of(&self, v: V3<f64>, s: f64, c: f64) -> f64 {
+        self.cos_phi * (-s * v.z - c * v.x)
+    }
+
     /// `F(theta)` and `F'(theta)`; `None` when the front wheel plane is horizontal.
     fn residual(&self, theta: f64) -> Option<(f64, f64)> {
         let (s, c) = theta.sin_cos();
         let a_z = self.z_of(self.axle, s, c);
-        let da_z = self.z_of(self.axle, c, -s);
+        let da_z = self.dz_of(self.axle, s, c);
         let radial = 1.0 - a_z * a_z;
         if radial.is_nan() || radial <= 0.0 {
             return None;
         }
         let radial = radial.sqrt();
         let f = -self.r_rear * self.cos_phi + self.z_of(self.centre, s, c) + self.r_front * radial;
-        let df = self.z_of(self.centre, c, -s) - self.r_front * a_z * da_z / radial;
+        let df = self.dz_of(self.centre, s, c) - self.r_front * a_z * da_z / radial;
         Some((f, df))
     }
 }
@@ -508,7 +514,16 @@ mod tests {
     #[test]
     fn the_pitch_puts_the_front_wheel_on_the_ground_to_the_last_bits() {
         let g = Geometry::new(&Whipple::benchmark()).unwrap();
-        for (phi, delta) in [(0.3, 0.0), (0.62, -0.23), (-0.9, 0.8), (0.1, 1.2)] {
+        // Leaning far with a little steer too: Newton's method converges there only
+        // with the height's true derivative.
+        for (phi, delta) in [
+            (0.3, 0.0),
+            (0.62, -0.23),
+            (-0.9, 0.8),
+            (0.1, 1.2),
+            (1.2, 0.1),
+            (-1.3, -0.05),
+        ] {
             let theta = g.pitch(phi, delta).unwrap();
             let k = Kinematics::<f64>::new(&g, 0.4, phi, theta, delta);
             let height = (k.centres[3] + k.to_front_contact).z;
