@@ -9,7 +9,9 @@
  *
  * Prints the median over REPS repetitions of N evaluations, each at a state moved a little
  * from the last (as an integrator moves it, so that nothing can be answered from the previous
- * call), at one state set again and again, and a bare fmi2GetContinuousStates for scale.
+ * call); the same preceded by fmi2SetTime, as fmpy's CVode right-hand side calls them (the
+ * layer evaluates the derivatives after each set); at one state set again and again; and a
+ * bare fmi2GetContinuousStates for scale.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <dlfcn.h>
@@ -66,6 +68,15 @@ static int by_value(const void *a, const void *b) {
 
 enum { REPS = 15, N = 200000 };
 
+/* x0 moved along by step i: 1024 distinct states, 1e-9 rad apart in roll and steer. */
+static void moved(const double *x0, int i, double *x) {
+    double s = 1e-9 * (i & 1023);
+    for (int k = 0; k < 10; k++) x[k] = x0[k];
+    x[3] += s;
+    x[4] -= s;
+    x[7] += s;
+}
+
 int main(int argc, char **argv) {
     if (argc != 3) {
         fprintf(stderr, "usage: %s LIBRARY GUID\n", argv[0]);
@@ -84,6 +95,7 @@ int main(int argc, char **argv) {
     Status (*exit_init)(Component) = symbol(library, "fmi2ExitInitializationMode");
     Status (*new_discrete)(Component, EventInfo *) = symbol(library, "fmi2NewDiscreteStates");
     Status (*enter_ct)(Component) = symbol(library, "fmi2EnterContinuousTimeMode");
+    Status (*set_time)(Component, double) = symbol(library, "fmi2SetTime");
     Status (*set_x)(Component, const double *, size_t) = symbol(library, "fmi2SetContinuousStates");
     Status (*get_x)(Component, double *, size_t) = symbol(library, "fmi2GetContinuousStates");
     Status (*get_dx)(Component, double *, size_t) = symbol(library, "fmi2GetDerivatives");
@@ -100,19 +112,22 @@ int main(int argc, char **argv) {
     /* 0.1 rad of roll, 0.05 rad of steer, riding at 2.1 m/s (rear wheel at -7 rad/s). */
     const double x0[10] = {0.0, 0.0, 0.0, 0.1, 0.05, 0.0, 0.0, 0.2, -0.1, -7.0};
     double x[10], dx[10], sink = 0.0;
-    double moving[REPS], fixed[REPS], bare[REPS];
+    double moving[REPS], timed[REPS], fixed[REPS], bare[REPS];
     for (int r = 0; r < REPS; r++) {
         double start = now();
         for (int i = 0; i < N; i++) {
-            double s = 1e-9 * (i & 1023);
-            for (int k = 0; k < 10; k++) x[k] = x0[k];
-            x[3] += s;
-            x[4] -= s;
-            x[7] += s;
+            moved(x0, i, x);
             if (set_x(c, x, 10) || get_dx(c, dx, 10)) return 1;
             sink += dx[7];
         }
         moving[r] = (now() - start) / N;
+        start = now();
+        for (int i = 0; i < N; i++) {
+            moved(x0, i, x);
+            if (set_time(c, 1e-6 * i) || set_x(c, x, 10) || get_dx(c, dx, 10)) return 1;
+            sink += dx[7];
+        }
+        timed[r] = (now() - start) / N;
         start = now();
         for (int i = 0; i < N; i++) {
             if (set_x(c, x0, 10) || get_dx(c, dx, 10)) return 1;
@@ -128,10 +143,13 @@ int main(int argc, char **argv) {
     }
     free_instance(c);
     qsort(moving, REPS, sizeof(double), by_value);
+    qsort(timed, REPS, sizeof(double), by_value);
     qsort(fixed, REPS, sizeof(double), by_value);
     qsort(bare, REPS, sizeof(double), by_value);
     printf("fmi2SetContinuousStates + fmi2GetDerivatives, a moving state: median %.0f ns, min %.0f ns\n",
            moving[REPS / 2] * 1e9, moving[0] * 1e9);
+    printf("fmi2SetTime + the same, as fmpy's CVode right-hand side:   median %.0f ns, min %.0f ns\n",
+           timed[REPS / 2] * 1e9, timed[0] * 1e9);
     printf("the same, one state set again and again:                  median %.0f ns, min %.0f ns\n",
            fixed[REPS / 2] * 1e9, fixed[0] * 1e9);
     printf("a bare fmi2GetContinuousStates:                           median %.0f ns, min %.0f ns\n",
