@@ -7,7 +7,7 @@
  *   cargo run -p whipple --bin whipple-describe -- DIR
  *   ./whipple_me path/to/libwhipple_fmu.so "$(grep -o 'guid="[^"]*"' DIR/modelDescription.xml | cut -d'"' -f2)"
  *
- * Prints the median over REPS repetitions of N evaluations, each at a state moved a little
+ * Prints the median (thread CPU time) over REPS repetitions of N evaluations, each at a state moved a little
  * from the last (as an integrator moves it, so that nothing can be answered from the previous
  * call); the same preceded by fmi2SetTime, as fmpy's CVode right-hand side calls them (the
  * layer evaluates the derivatives after each set); at one state set again and again; and a
@@ -55,9 +55,11 @@ static void *symbol(void *library, const char *name) {
     return f;
 }
 
+/* Thread CPU time: on a shared machine the time the thread waited for a core is not the
+ * FMU's (wall-clock time would count it). */
 static double now(void) {
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
