@@ -21,8 +21,8 @@ use platform::Platform;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// The model crates, in build order (the closed-loop SSP takes the first two).
-const MODEL_CRATES: &[&str] = &["bicycle", "controller", "whipple"];
+/// The model crates, in build order (the closed-loop SSPs find theirs by model identifier).
+const MODEL_CRATES: &[&str] = &["bicycle", "controller", "whipple", "speedloop"];
 
 /// The `.fmu` written for one model.
 struct Built {
@@ -125,56 +125,144 @@ fn package(
     })
 }
 
+/// The built FMU of the model `identifier`.
+fn built_model<'a>(built: &'a [Built], identifier: &str) -> Result<&'a Built, String> {
+    built
+        .iter()
+        .find(|b| b.description.co_simulation.model_identifier == identifier)
+        .ok_or_else(|| format!("no {identifier}.fmu was built (MODEL_CRATES)"))
+}
+
+/// An `.ssp` of `components` (SSD name and built FMU, wired by name) and `parameters`,
+/// the FMUs under `resources/`.
+fn write_ssp(
+    path: &Path,
+    name: &str,
+    components: &[(&str, &Built)],
+    parameters: &[ssp::Parameter<'_>],
+    stop_time: f64,
+) -> Result<(), String> {
+    let elements: Vec<ssp::Component<'_>> = components
+        .iter()
+        .map(|(name, built)| ssp::Component {
+            name,
+            source: format!("resources/{}", file_name(&built.path)),
+            description: &built.description,
+        })
+        .collect();
+    let ssd = ssp::system_structure(name, &elements, parameters, stop_time)?;
+    let mut entries = vec![Entry {
+        path: "SystemStructure.ssd".into(),
+        bytes: ssd.into_bytes(),
+    }];
+    for (element, (_, built)) in elements.iter().zip(components) {
+        entries.push(Entry {
+            path: element.source.clone(),
+            bytes: std::fs::read(&built.path)
+                .map_err(|e| format!("cannot read {}: {e}", built.path.display()))?,
+        });
+    }
+    write_zip(path, &entries)
+}
+
+/// The paper's test B starts at -2.25 deg roll and 1.7 m/s.
+const TEST_B_ROLL_DEG: f64 = -2.25;
+/// Test B's initial (and, in the SSPs, constant) speed (m/s).
+const TEST_B_SPEED: f64 = 1.7;
+/// The SSPs' stop time (s): test B's 15 s.
+const TEST_B_DURATION: f64 = 15.0;
+
+/// The start value `component.variable = value` of an SSD's parameter set.
+fn parameter<'a>(component: &'a str, variable: &'a str, value: f64) -> ssp::Parameter<'a> {
+    ssp::Parameter {
+        component,
+        variable,
+        value,
+    }
+}
+
 /// The closed loop: plant and controller wired by name, test B's initial roll.
-fn closed_loop(dist: &Path, plant: &Built, controller: &Built) -> Result<PathBuf, String> {
-    let components = [
-        ssp::Component {
-            name: "bicycle",
-            source: format!("resources/{}", file_name(&plant.path)),
-            description: &plant.description,
-        },
-        ssp::Component {
-            name: "controller",
-            source: format!("resources/{}", file_name(&controller.path)),
-            description: &controller.description,
-        },
-    ];
-    // The paper's test B starts at -2.25 deg roll and 1.7 m/s.
+fn closed_loop(dist: &Path, built: &[Built]) -> Result<PathBuf, String> {
+    let plant = built_model(built, "BicycleLPV")?;
+    let controller = built_model(built, "LPVController")?;
     let parameters = [
-        ssp::Parameter {
-            component: "bicycle",
-            variable: "phi_0",
-            value: (-2.25f64).to_radians(),
-        },
-        ssp::Parameter {
-            component: "bicycle",
-            variable: "v",
-            value: 1.7,
-        },
-        ssp::Parameter {
-            component: "controller",
-            variable: "v",
-            value: 1.7,
-        },
-    ];
-    let ssd = ssp::system_structure("BicycleClosedLoop", &components, &parameters, 15.0)?;
-    let read = |p: &Path| std::fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()));
-    let entries = [
-        Entry {
-            path: "SystemStructure.ssd".into(),
-            bytes: ssd.into_bytes(),
-        },
-        Entry {
-            path: components[0].source.clone(),
-            bytes: read(&plant.path)?,
-        },
-        Entry {
-            path: components[1].source.clone(),
-            bytes: read(&controller.path)?,
-        },
+        parameter("bicycle", "phi_0", TEST_B_ROLL_DEG.to_radians()),
+        parameter("bicycle", "v", TEST_B_SPEED),
+        parameter("controller", "v", TEST_B_SPEED),
     ];
     let path = dist.join("BicycleClosedLoop.ssp");
-    write_zip(&path, &entries)?;
+    let components = [("bicycle", plant), ("controller", controller)];
+    write_ssp(
+        &path,
+        "BicycleClosedLoop",
+        &components,
+        &parameters,
+        TEST_B_DURATION,
+    )?;
+    Ok(path)
+}
+
+/// BicycleWhipple's physical parameters for the packaged bicycle: paper-whipple (the
+/// Whipple bicycle fitted to the paper's A(v)) for the paper's, the benchmark's own;
+/// `None` for another bicycle, which has no Whipple parameters here (the rule of
+/// riderless.nonlinear.whipple_parameters).
+fn whipple_parameters(packaged: &lpv::Bicycle) -> Result<Option<lpv::bicycle::Whipple>, String> {
+    match packaged.name.as_str() {
+        "paper" => {
+            let (_, text) = lpv::bicycle::SHIPPED
+                .iter()
+                .find(|(name, _)| *name == "paper-whipple")
+                .ok_or("the shipped bicycle paper-whipple is not found by name")?;
+            let file = lpv::bicycle::BicycleFile::parse(text)
+                .map_err(|e| format!("the shipped bicycle paper-whipple: {e}"))?;
+            file.whipple
+                .map(Some)
+                .ok_or_else(|| "paper-whipple.toml has no [whipple] table".into())
+        }
+        "benchmark" => Ok(Some(lpv::bicycle::Whipple::benchmark())),
+        _ => Ok(None),
+    }
+}
+
+/// The closed loop on the nonlinear bicycle: BicycleWhipple, LPVController and SpeedLoop
+/// wired by name, test B at constant speed, the plant's bicycle `whipple` and the speed
+/// loop's mass and radius from the same parameters.
+fn whipple_closed_loop(
+    dist: &Path,
+    built: &[Built],
+    whipple: &lpv::bicycle::Whipple,
+) -> Result<PathBuf, String> {
+    let plant = built_model(built, "BicycleWhipple")?;
+    let controller = built_model(built, "LPVController")?;
+    let speed_loop = built_model(built, "SpeedLoop")?;
+    let mut parameters = vec![
+        parameter("bicycle", "phi_0", TEST_B_ROLL_DEG.to_radians()),
+        parameter("bicycle", "v_0", TEST_B_SPEED),
+    ];
+    parameters.extend(
+        whipple
+            .named()
+            .into_iter()
+            .map(|(variable, value)| parameter("bicycle", variable, value)),
+    );
+    parameters.extend([
+        parameter("speed_loop", "v_ref", TEST_B_SPEED),
+        parameter("speed_loop", "m", speedloop::effective_mass(whipple)),
+        parameter("speed_loop", "r_R", whipple.r_R),
+    ]);
+    let path = dist.join("BicycleWhippleClosedLoop.ssp");
+    let components = [
+        ("bicycle", plant),
+        ("controller", controller),
+        ("speed_loop", speed_loop),
+    ];
+    write_ssp(
+        &path,
+        "BicycleWhippleClosedLoop",
+        &components,
+        &parameters,
+        TEST_B_DURATION,
+    )?;
     Ok(path)
 }
 
@@ -208,17 +296,27 @@ fn bicycle_files(dist: &Path, packaged: &lpv::Bicycle) -> Result<String, String>
         .map_err(|e| e.to_string())?;
     let names: Vec<&str> = bicycles.iter().map(|b| b.name.as_str()).collect();
     Ok(format!(
-        "{:<24} BicycleLPV's parameters for {}; bicycle.json: the {} bicycle's analysis",
+        "{:<28} BicycleLPV's parameters for {}; bicycle.json: the {} bicycle's analysis",
         "bicycles/*.ssv",
         names.join(", "),
         packaged.name
     ))
 }
 
+/// Which Whipple bicycle the nonlinear SSP carries, for the summary.
+fn whipple_ssp_bicycle(packaged: &lpv::Bicycle) -> &'static str {
+    if packaged.name == "paper" {
+        "paper-whipple"
+    } else {
+        "the benchmark"
+    }
+}
+
 fn usage() -> String {
     format!(
         "usage: cargo run --release -p packaging [-- [--dist DIR] [--platforms LIST] [synthesis options]]\n\n\
-         Builds BicycleLPV.fmu, LPVController.fmu, BicycleWhipple.fmu and BicycleClosedLoop.ssp into DIR (default dist/).\n\
+         Builds BicycleLPV.fmu, LPVController.fmu, BicycleWhipple.fmu, SpeedLoop.fmu, BicycleClosedLoop.ssp\n\
+         and BicycleWhippleClosedLoop.ssp (for the paper's and the benchmark bicycle) into DIR (default dist/).\n\
          --platforms LIST: the binaries each .fmu carries, comma-separated from {} (default all).\n\
          Without synthesis options the controller embeds the committed default schedule\n\
          (synth/schedule/default.json) after verifying it; with any, it embeds a new\n\
@@ -293,7 +391,14 @@ fn run(args: &[String]) -> Result<(), String> {
     for (described, binaries) in described.into_iter().zip(&binaries) {
         built.push(package(&dist, described, binaries)?);
     }
-    let ssp = closed_loop(&dist, &built[0], &built[1])?;
+    let ssp = closed_loop(&dist, &built)?;
+    let whipple_ssp = match whipple_parameters(&schedule.bicycle)? {
+        Some(whipple) => Ok(whipple_closed_loop(&dist, &built, &whipple)?),
+        None => Err(format!(
+            "not written: the packaged bicycle {} has no Whipple parameters (paper and benchmark have)",
+            schedule.bicycle.name
+        )),
+    };
     let bicycles = bicycle_files(&dist, &schedule.bicycle)?;
 
     println!("\nriderless: wrote into {}", dist.display());
@@ -303,16 +408,24 @@ fn run(args: &[String]) -> Result<(), String> {
     for b in &built {
         let bytes = std::fs::metadata(&b.path).map_or(0, |m| m.len());
         println!(
-            "  {:<24} {bytes:>8} bytes  {} variables  GUID {}",
+            "  {:<28} {bytes:>8} bytes  {} variables  GUID {}",
             file_name(&b.path),
             b.description.variables.len(),
             b.guid
         );
     }
     println!(
-        "  {:<24} plant and controller wired by name, test B's initial state",
+        "  {:<28} plant and controller wired by name, test B's initial state",
         file_name(&ssp)
     );
+    match &whipple_ssp {
+        Ok(path) => println!(
+            "  {:<28} BicycleWhipple, controller and speed loop wired by name, test B at {TEST_B_SPEED} m/s on {}",
+            file_name(path),
+            whipple_ssp_bicycle(&schedule.bicycle)
+        ),
+        Err(why) => println!("  {:<28} {why}", "BicycleWhippleClosedLoop.ssp"),
+    }
     println!("  {bicycles}");
     Ok(())
 }
@@ -325,5 +438,28 @@ fn main() -> ExitCode {
             eprintln!("packaging: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_nonlinear_ssp_carries_paper_whipple_for_the_paper_the_benchmark_for_itself_and_none_else(
+    ) {
+        let shipped = |name: &str| match lpv::Bicycle::shipped(name) {
+            Some(Ok(b)) => b,
+            _ => panic!("{name} is shipped"),
+        };
+        let paper = whipple_parameters(&shipped("paper")).unwrap().unwrap();
+        // paper-whipple.toml's rear wheel radius and rear body mass, as written there.
+        assert_eq!(paper.r_R, 0.3408214090104878);
+        assert_eq!(paper.m_B, 12.136324342285583);
+        let benchmark = whipple_parameters(&shipped("benchmark")).unwrap();
+        assert_eq!(benchmark, Some(lpv::bicycle::Whipple::benchmark()));
+        let mut other = shipped("paper");
+        other.name = "mine".into();
+        assert_eq!(whipple_parameters(&other).unwrap(), None);
     }
 }

@@ -49,8 +49,8 @@ def test_co_simulation_capabilities(fmu):
     model_description = fmu.model_description
     cs = model_description.coSimulation
     assert model_description.fmiVersion == "2.0"
-    # BicycleLPV and BicycleWhipple offer Model Exchange in the same file; LPVController
-    # is sampled, so co-simulation only.
+    # BicycleLPV, BicycleWhipple and SpeedLoop offer Model Exchange in the same file;
+    # LPVController is sampled, so co-simulation only.
     me = model_description.modelExchange
     if fmu.name == "BicycleLPV":
         assert me is not None and me.modelIdentifier == cs.modelIdentifier
@@ -68,6 +68,13 @@ def test_co_simulation_capabilities(fmu):
         assert [u.variable.derivative.name for u in model_description.derivatives] == states
         assert [u.variable.name for u in model_description.derivatives] == [f"der({s})" for s in states]
         assert model_description.numberOfEventIndicators == 2
+    elif fmu.name == "SpeedLoop":
+        # One continuous state, the integral of the speed error, der = v_ref - v; no events.
+        assert me is not None and me.modelIdentifier == cs.modelIdentifier
+        assert me.canGetAndSetFMUstate and me.canSerializeFMUstate and me.canNotUseMemoryManagementFunctions
+        assert [u.variable.name for u in model_description.derivatives] == ["der(error_integral)"]
+        assert [u.variable.derivative.name for u in model_description.derivatives] == ["error_integral"]
+        assert model_description.numberOfEventIndicators == 0
     else:
         assert me is None
     assert cs.canHandleVariableCommunicationStepSize

@@ -1,10 +1,10 @@
 """What each FMU says through the logger: quiet by default, debug categories on and off,
 only declared categories used, and messages passed as data, never as a printf format.
 
-Both FMUs are driven alike: phi(0) = 1 deg before initialization (BicycleLPV's
-initial roll, LPVController's roll input), then communication steps of 0.01 s
-with every Real input set before each (v = 3 m/s, the others 0) and every Real
-output read after it.
+Every FMU is driven alike: phi(0) = 1 deg before initialization where it has a roll
+angle (BicycleLPV's initial roll, LPVController's roll input; SpeedLoop has none),
+then communication steps of 0.01 s with every Real input set before each (v = 3 m/s,
+the others 0) and every Real output read after it.
 """
 
 from __future__ import annotations
@@ -19,8 +19,13 @@ from fmpy.fmi2 import FMU2Slave
 from support.capi import DISCARD, ERROR, OK, raw, refused_without_change
 from support.driver import refused_instantiation, unique_instance_name
 
-START = dict(phi=math.radians(1.0))
 STEPS, H = 3, 0.01
+
+
+def start(fmu) -> dict[str, float]:
+    """phi(0) = 1 deg, for the FMUs with a roll angle (an input or a state's parameter)."""
+    names = {v.name for v in fmu.model_description.modelVariables}
+    return {"phi": math.radians(1.0)} if names & {"phi", "phi_0"} else {}
 
 
 def exercise(unit, fmu, steps: int = STEPS) -> None:
@@ -35,7 +40,7 @@ def exercise(unit, fmu, steps: int = STEPS) -> None:
 
 def test_quiet_by_default(new_instance, fmu):
     # loggingOn = false: a run without errors logs nothing.
-    unit = new_instance(fmu).initialize(**START)
+    unit = new_instance(fmu).initialize(**start(fmu))
     exercise(unit, fmu)
     assert unit.log() == []
 
@@ -43,7 +48,7 @@ def test_quiet_by_default(new_instance, fmu):
 def test_debug_logging_reports_steps_under_log_calls(new_instance, fmu):
     unit = new_instance(fmu, logging_on=True)
     unit.fmu.setDebugLogging(True, ["logCalls"])
-    unit.initialize(**START)
+    unit.initialize(**start(fmu))
     exercise(unit, fmu)
     calls = [r for r in unit.log() if r.category == "logCalls"]
     assert sum("fmi2DoStep" in r.message for r in calls) == STEPS, calls
@@ -54,9 +59,9 @@ def test_every_category_used_is_declared(new_instance, fmu):
     declared = {c.name for c in fmu.model_description.logCategories}
     unit = new_instance(fmu, logging_on=True)
     unit.fmu.setDebugLogging(True, sorted(declared))
-    unit.initialize(**START)
+    unit.initialize(**start(fmu))
     exercise(unit, fmu)
-    output = fmu.reals("output")[0].name  # BicycleLPV: phi; LPVController: T_delta
+    output = fmu.reals("output")[0].name  # BicycleLPV: phi; LPVController, SpeedLoop: their torque
     for bad_call in (lambda: unit.set(v=math.nan), lambda: unit.step(-1.0), lambda: unit.set(**{output: 1.0})):
         with pytest.raises(FMICallException):
             bad_call()
@@ -105,7 +110,7 @@ def test_percent_signs_in_a_message_are_not_a_format(fmu):
 def test_a_discarded_status_query_logs_under_log_status_discard(new_instance, fmu):
     # fmi2GetStatus(fmi2DoStepStatus) is not available (steps are synchronous): the call
     # returns fmi2Discard, and the one line it logs carries that status and category.
-    unit = new_instance(fmu).initialize(**START)
+    unit = new_instance(fmu).initialize(**start(fmu))
     unit.step(H)
     before = len(unit.log())
     status = c_int(OK)

@@ -1,7 +1,8 @@
 """The units under test: where the built files are, and each FMU extracted once.
 
-The units are `dist/BicycleLPV.fmu`, `dist/LPVController.fmu`,
-`dist/BicycleClosedLoop.ssp` and `dist/schedule.json`, written by the main job
+The units are `dist/BicycleLPV.fmu`, `dist/LPVController.fmu`, `dist/BicycleWhipple.fmu`,
+`dist/SpeedLoop.fmu`, `dist/BicycleClosedLoop.ssp`, `dist/BicycleWhippleClosedLoop.ssp` and
+`dist/schedule.json`, written by the main job
 (`bash packaging/build.sh`). Set RIDERLESS_DIST to test the files of another
 folder. A missing file fails every test that needs it: it is never skipped.
 """
@@ -22,9 +23,12 @@ DIST = Path(os.environ.get("RIDERLESS_DIST", REPO_ROOT / "dist"))
 BICYCLE_FMU = DIST / "BicycleLPV.fmu"
 CONTROLLER_FMU = DIST / "LPVController.fmu"
 CLOSED_LOOP_SSP = DIST / "BicycleClosedLoop.ssp"
+SPEED_LOOP_FMU = DIST / "SpeedLoop.fmu"
+WHIPPLE_FMU = DIST / "BicycleWhipple.fmu"
+WHIPPLE_SSP = DIST / "BicycleWhippleClosedLoop.ssp"
 SCHEDULE_JSON = DIST / "schedule.json"
 # Every FMU the generic tests (tests/conformance) run on, by model identifier.
-FMU_NAMES = ["BicycleLPV", "LPVController", "BicycleWhipple"]
+FMU_NAMES = ["BicycleLPV", "LPVController", "BicycleWhipple", "SpeedLoop"]
 BUILD_HINT = "build it first: `bash packaging/build.sh` (or `cargo run --release -p packaging`) in the repo root"
 
 
