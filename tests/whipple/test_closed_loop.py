@@ -1,7 +1,7 @@
 """The paper's controller on the nonlinear bicycle, through the FMUs: LPVController (the
 default schedule, designed on the paper's printed A(v)) balancing BicycleWhipple with the
 paper-whipple parameters (the Whipple bicycle fitted to that A(v), fmu/lpv/bicycles), the
-speed now a state followed by a speed loop on T_drive (riderless.nonlinear). Each test
+speed now a state followed by a speed loop on T_drive (SpeedLoop.fmu, driven by riderless.nonlinear). Each test
 prints its figures beside BicycleLPV's for the same scenario."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import pytest
 from riderless import metrics, scenarios
 from riderless.master import ClosedLoop
 from riderless.nonlinear import NonlinearClosedLoop
-from support.units import CONTROLLER_FMU, DIST, REPO_ROOT, built
+from support.units import CONTROLLER_FMU, DIST, REPO_ROOT, SPEED_LOOP_FMU, built
 
 PAPER_WHIPPLE = REPO_ROOT / "fmu" / "lpv" / "bicycles" / "paper-whipple.toml"
 # The speed loop follows the profiles within this (the issue's bound).
@@ -30,7 +30,11 @@ def paper_whipple() -> dict[str, float]:
 def nonlinear():
     from riderless.master import FmuFile
 
-    return NonlinearClosedLoop(FmuFile.open(built(DIST / "BicycleWhipple.fmu")), FmuFile.open(built(CONTROLLER_FMU)))
+    return NonlinearClosedLoop(
+        FmuFile.open(built(DIST / "BicycleWhipple.fmu")),
+        FmuFile.open(built(CONTROLLER_FMU)),
+        FmuFile.open(built(SPEED_LOOP_FMU)),
+    )
 
 
 @pytest.fixture(scope="module")

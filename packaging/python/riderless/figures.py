@@ -72,7 +72,7 @@ def nonlinear_animations(dist: Path, out: Path) -> list[Path]:
         print("no nonlinear animation: the packaged bicycle has no Whipple parameters here")
         return []
     plant = FmuFile.open(dist / "BicycleWhipple.fmu")
-    loop = NonlinearClosedLoop(plant, FmuFile.open(dist / "LPVController.fmu"))
+    loop = NonlinearClosedLoop(plant, FmuFile.open(dist / "LPVController.fmu"), FmuFile.open(dist / "SpeedLoop.fmu"))
     starts = {v.name: float(v.start) for v in plant.model_description.modelVariables if v.name in GEOMETRY_NAMES}
     geometry = {**starts, **{n: parameters[n] for n in GEOMETRY_NAMES if n in parameters}}
     recovery = scenarios.Scenario(

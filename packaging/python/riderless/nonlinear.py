@@ -1,4 +1,4 @@
-"""The closed loop on the nonlinear bicycle: BicycleWhipple + LPVController + a speed loop.
+"""The closed loop on the nonlinear bicycle: BicycleWhipple + LPVController + SpeedLoop.
 
 BicycleWhipple's forward speed is a state, driven by the rear wheel torque T_drive; the
 paper's experiments prescribe a speed profile (the operator's push, the slowing down). So
@@ -7,14 +7,21 @@ this master closes two loops, Gauss-Seidel at each communication point t_k = k*h
     1. gets the plant's outputs x(t_k) = [phi, delta, phi_dot, delta_dot] and v(t_k),
     2. sets them as the controller's inputs and gets its T_delta(t_k) (direct
        feedthrough at sample instants, as on BicycleLPV),
-    3. computes the speed loop's T_drive(t_k): feed-forward of the profile's
-       acceleration plus a PI on the speed error, for the bicycle's effective mass,
-    4. sets T_delta, T_phi, T_drive as the plant's inputs, steps both units.
+    3. sets v(t_k), the profile's v_ref(t_k) and its acceleration a_ref over the step as
+       SpeedLoop's inputs and gets its T_drive(t_k) (direct feedthrough): feed-forward of
+       a_ref plus a PI on the speed error, for the bicycle's effective mass,
+    4. sets T_delta, T_phi, T_drive as the plant's inputs, steps the three units.
 
-The speed loop stands for the human operator of the paper and for a drive motor; its
-gains put a double pole at SPEED_LOOP_POLE (rad/s): fast against the profiles' seconds,
-slow against the lateral dynamics. A fall ends the run: BicycleWhipple ends its step
-there (fmi2Discard with fmi2Terminated), and the result stops at the fall time.
+The speed loop (SpeedLoop.fmu, fmu/speedloop: T_drive = r_R m (a_ref + 2 p e + p² ∫e),
+e = v_ref − v, the integral advanced by e*h in each step) stands for the human operator of
+the paper and for a drive motor; its double pole SPEED_LOOP_POLE (rad/s) is fast against
+the profiles' seconds, slow against the lateral dynamics. A fall ends the run:
+BicycleWhipple ends its step there (fmi2Discard with fmi2Terminated), and the result
+stops at the fall time.
+
+`run(..., master="jacobi")` steps every unit on what was exchanged at the end of the
+previous step, as the SSP importers run BicycleWhippleClosedLoop.ssp (riderless.master
+describes the two masters and `initial_exchange`).
 """
 
 from __future__ import annotations
@@ -32,7 +39,8 @@ from riderless.scenarios import Scenario
 
 PLANT_FMU = "BicycleWhipple.fmu"
 CONTROLLER_FMU = "LPVController.fmu"
-SPEED_LOOP_POLE = 4.0  # rad/s, the speed loop's double pole
+SPEED_LOOP_FMU = "SpeedLoop.fmu"
+SPEED_LOOP_POLE = 4.0  # rad/s, the speed loop's double pole: SpeedLoop's default `pole`
 POSE_NAMES = ("x", "y", "psi", "pitch", "x_front", "y_front")
 
 
@@ -52,29 +60,22 @@ def whipple_parameters(dist: Path) -> dict[str, float] | None:
     return {} if name == "benchmark" else None
 
 
-def effective_mass(plant: Unit) -> float:
+MASS_PARAMETERS = ("m_R", "m_B", "m_H", "m_F", "I_Ryy", "I_Fyy", "r_R", "r_F")
+
+
+def effective_mass_of(parameters: dict[str, float]) -> float:
     """The mass the drive torque accelerates, as seen at the rear contact: the bicycle's
-    mass plus the wheels' spin inertia over their radius squared (kg)."""
-    names = ("m_R", "m_B", "m_H", "m_F", "I_Ryy", "I_Fyy", "r_R", "r_F")
-    m_r, m_b, m_h, m_f, i_r, i_f, r_r, r_f = plant.get_real(plant.refs(names))
+    mass plus the wheels' spin inertia over their radius squared (kg), from a bicycle's
+    Whipple parameters. The same arithmetic, in the same order, as speedloop::effective_mass
+    (Rust), which gives SpeedLoop's default m and the SSP's value: the two give the same
+    double (tests/system/test_whipple_ssp.py)."""
+    m_r, m_b, m_h, m_f, i_r, i_f, r_r, r_f = (parameters[n] for n in MASS_PARAMETERS)
     return m_r + m_b + m_h + m_f + i_r / r_r**2 + i_f / r_f**2
 
 
-@dataclass
-class SpeedLoop:
-    """T_drive = r_R m (a_ref + 2 p e + p² ∫e), e = v_ref − v: a double pole at p."""
-
-    mass: float
-    r_rear: float
-    h: float
-    pole: float = SPEED_LOOP_POLE
-    integral: float = 0.0
-
-    def command(self, v_ref: float, a_ref: float, v: float) -> float:
-        e = v_ref - v
-        t_drive = self.r_rear * self.mass * (a_ref + 2.0 * self.pole * e + self.pole**2 * self.integral)
-        self.integral += e * self.h
-        return t_drive
+def effective_mass(plant: Unit) -> float:
+    """effective_mass_of the bicycle a BicycleWhipple instance holds (kg)."""
+    return effective_mass_of(dict(zip(MASS_PARAMETERS, plant.get_real(plant.refs(MASS_PARAMETERS)), strict=True)))
 
 
 @dataclass
@@ -103,21 +104,36 @@ class NonlinearResult:
 
 
 class NonlinearClosedLoop:
-    """BicycleWhipple and LPVController, extracted once; each `run` uses fresh instances."""
+    """BicycleWhipple, LPVController and SpeedLoop, extracted once; each `run` uses fresh instances."""
 
-    def __init__(self, plant: FmuFile, controller: FmuFile):
+    def __init__(self, plant: FmuFile, controller: FmuFile, speed_loop: FmuFile):
         self.plant = plant
         self.controller = controller
+        self.speed_loop = speed_loop
 
     @classmethod
     def from_dist(cls, dist: Path) -> "NonlinearClosedLoop":
-        return cls(FmuFile.open(Path(dist) / PLANT_FMU), FmuFile.open(Path(dist) / CONTROLLER_FMU))
+        dist = Path(dist)
+        return cls(*(FmuFile.open(dist / name) for name in (PLANT_FMU, CONTROLLER_FMU, SPEED_LOOP_FMU)))
 
-    def run(self, scenario: Scenario, plant_parameters: dict | None = None, sensor=None) -> NonlinearResult:
+    def run(
+        self,
+        scenario: Scenario,
+        plant_parameters: dict | None = None,
+        sensor=None,
+        master: str = "gauss-seidel",
+        initial_exchange: str = "initialized",
+    ) -> NonlinearResult:
         """One run on fresh instances; `plant_parameters` are BicycleWhipple's (a bicycle's 26,
-        `phi_fall`, `tolerance`), `sensor(k, t, x)` what the controller sees of x."""
+        `phi_fall`, `tolerance`), `sensor(k, t, x)` what the controller sees of x. `master` and
+        `initial_exchange` as in riderless.master.ClosedLoop.run."""
+        if master not in ("gauss-seidel", "jacobi"):
+            raise ValueError(f"master must be 'gauss-seidel' or 'jacobi', got {master!r}")
+        if initial_exchange not in ("initialized", "zeros"):
+            raise ValueError(f"initial_exchange must be 'initialized' or 'zeros', got {initial_exchange!r}")
         plant = Unit(self.plant, f"{scenario.name}-whipple")
         controller = Unit(self.controller, f"{scenario.name}-controller")
+        speed = Unit(self.speed_loop, f"{scenario.name}-speed-loop")
         try:
             h = scenario.h
             v0 = scenario.v(0.0)
@@ -127,70 +143,144 @@ class NonlinearClosedLoop:
             x0 = dict(zip(STATE_NAMES, plant.get_real(plant.refs(STATE_NAMES)), strict=True))
             controller.initialize(0.0, **x0, v=v0, **scenario.controller)
             r_rear = plant.get_real(plant.refs(("r_R",)))[0]
-            speed = SpeedLoop(effective_mass(plant), r_rear, h)
-            n = scenario.steps + 1
-            rows = {k: [] for k in ("time", "x", "u", "v", "v_ref", "gains", "inside", "pose")}
-            state_refs, v_ref_ = plant.refs(STATE_NAMES), plant.refs(("v",))
-            pose_refs = plant.refs(POSE_NAMES)
-            plant_inputs = plant.refs(("T_delta", "T_phi", "T_drive"))
-            controller_inputs = controller.refs((*STATE_NAMES, "v"))
-            controller_outputs = controller.refs(("T_delta", *GAIN_NAMES))
-            in_schedule = controller.refs(("in_schedule",))
-            fell_at = None
-            for k in range(n):
-                t = k * h
-                x = plant.get_real(state_refs)
-                v = plant.get_real(v_ref_)[0]
-                seen = sensor(k, t, x) if sensor is not None else x
-                controller.set_real(controller_inputs, [*seen, v])
-                T_delta, *gains = controller.get_real(controller_outputs)
-                v_ref = scenario.v(t)
-                a_ref = (scenario.v(t + h) - v_ref) / h
-                T_drive = speed.command(v_ref, a_ref, v)
-                T_phi = scenario.T_phi(t)
-                plant.set_real(plant_inputs, [T_delta, T_phi, T_drive])
-                rows["time"].append(t)
-                rows["x"].append(x)
-                rows["u"].append((T_delta, T_phi, T_drive))
-                rows["v"].append(v)
-                rows["v_ref"].append(v_ref)
-                rows["gains"].append(gains)
-                rows["inside"].append(controller.get_boolean(in_schedule)[0])
-                rows["pose"].append(plant.get_real(pose_refs))
-                if k == n - 1:
-                    break
-                try:
-                    plant.do_step(t, h)
-                except FMICallException as error:
-                    if error.status != fmi2Discard or not plant.slave.getBooleanStatus(fmi2Terminated):
-                        raise
-                    fell_at = plant.slave.getRealStatus(fmi2LastSuccessfulTime)
-                    rows["time"].append(fell_at)
-                    rows["x"].append(plant.get_real(state_refs))
-                    rows["u"].append((T_delta, T_phi, T_drive))
-                    rows["v"].append(plant.get_real(v_ref_)[0])
-                    rows["v_ref"].append(scenario.v(fell_at))
-                    rows["gains"].append(gains)
-                    rows["inside"].append(rows["inside"][-1])
-                    rows["pose"].append(plant.get_real(pose_refs))
-                    break
-                controller.do_step(t, h)
-            u = np.array(rows["u"])
-            return NonlinearResult(
-                scenario=scenario,
-                time=np.array(rows["time"]),
-                x=np.array(rows["x"]),
-                T_delta=u[:, 0],
-                T_phi=u[:, 1],
-                T_drive=u[:, 2],
-                v=np.array(rows["v"]),
-                v_ref=np.array(rows["v_ref"]),
-                gains=np.array(rows["gains"]),
-                in_schedule=np.array(rows["inside"], dtype=bool),
-                pose=np.array(rows["pose"]),
-                fell_at=fell_at,
-                log=plant.log() + controller.log(),
+            speed.initialize(
+                0.0, m=effective_mass(plant), r_R=r_rear, pole=SPEED_LOOP_POLE, v=v0, v_ref=v0, a_ref=(scenario.v(h) - v0) / h
             )
+            loop = _Loop(plant, controller, speed, scenario, sensor)
+            if master == "gauss-seidel":
+                loop.gauss_seidel()
+            else:
+                loop.jacobi(zeros_first=initial_exchange == "zeros")
+            return loop.result(master, log=plant.log() + controller.log() + speed.log())
         finally:
             plant.close()
             controller.close()
+            speed.close()
+
+
+class _Loop:
+    """The per-step exchange of one run over the three units, and what it records."""
+
+    def __init__(self, plant: Unit, controller: Unit, speed: Unit, scenario: Scenario, sensor=None):
+        self.plant, self.controller, self.speed, self.scenario = plant, controller, speed, scenario
+        self.sensor = sensor
+        self.state_refs, self.plant_v = plant.refs(STATE_NAMES), plant.refs(("v",))  # the plant's outputs
+        self.pose_refs = plant.refs(POSE_NAMES)
+        self.plant_inputs = plant.refs(("T_delta", "T_phi", "T_drive"))
+        self.controller_inputs = controller.refs((*STATE_NAMES, "v"))
+        self.controller_outputs = controller.refs(("T_delta", *GAIN_NAMES))
+        self.in_schedule = controller.refs(("in_schedule",))
+        self.speed_inputs = speed.refs(("v", "v_ref", "a_ref"))
+        self.speed_output = speed.refs(("T_drive",))
+        self.rows = {k: [] for k in ("time", "x", "u", "v", "v_ref", "gains", "inside", "pose")}
+        self.fell_at = None
+
+    def _reference(self, t: float) -> tuple[float, float]:
+        """v_ref(t_k) and the profile's acceleration over [t_k, t_k + h), the feed-forward."""
+        h = self.scenario.h
+        v_ref = self.scenario.v(t)
+        return v_ref, (self.scenario.v(t + h) - v_ref) / h
+
+    def _controller_sees(self, k: int, t: float, x, v: float) -> tuple[float, list]:
+        seen = self.sensor(k, t, x) if self.sensor is not None else x
+        self.controller.set_real(self.controller_inputs, [*seen, v])
+        T_delta, *gains = self.controller.get_real(self.controller_outputs)
+        return T_delta, gains
+
+    def _record(self, t, x, u, v, v_ref, gains) -> None:
+        rows = self.rows
+        rows["time"].append(t)
+        rows["x"].append(x)
+        rows["u"].append(u)
+        rows["v"].append(v)
+        rows["v_ref"].append(v_ref)
+        rows["gains"].append(gains)
+        rows["inside"].append(self.controller.get_boolean(self.in_schedule)[0])
+        rows["pose"].append(self.plant.get_real(self.pose_refs))
+
+    def _step(self, t: float, u, gains) -> bool:
+        """Steps the three units from t; False (and the fall recorded) if the plant fell in the step."""
+        h = self.scenario.h
+        try:
+            self.plant.do_step(t, h)
+        except FMICallException as error:
+            if error.status != fmi2Discard or not self.plant.slave.getBooleanStatus(fmi2Terminated):
+                raise
+            self.fell_at = fell_at = self.plant.slave.getRealStatus(fmi2LastSuccessfulTime)
+            rows = self.rows
+            rows["time"].append(fell_at)
+            rows["x"].append(self.plant.get_real(self.state_refs))
+            rows["u"].append(u)
+            rows["v"].append(self.plant.get_real(self.plant_v)[0])
+            rows["v_ref"].append(self.scenario.v(fell_at))
+            rows["gains"].append(gains)
+            rows["inside"].append(rows["inside"][-1])
+            rows["pose"].append(self.plant.get_real(self.pose_refs))
+            return False
+        self.controller.do_step(t, h)
+        self.speed.do_step(t, h)
+        return True
+
+    def gauss_seidel(self) -> None:
+        n = self.scenario.steps + 1
+        for k in range(n):
+            t = k * self.scenario.h
+            x = self.plant.get_real(self.state_refs)
+            v = self.plant.get_real(self.plant_v)[0]
+            T_delta, gains = self._controller_sees(k, t, x, v)
+            v_ref, a_ref = self._reference(t)
+            self.speed.set_real(self.speed_inputs, [v, v_ref, a_ref])
+            T_drive = self.speed.get_real(self.speed_output)[0]
+            u = (T_delta, self.scenario.T_phi(t), T_drive)
+            self.plant.set_real(self.plant_inputs, list(u))
+            self._record(t, x, u, v, v_ref, gains)
+            if k == n - 1 or not self._step(t, u, gains):
+                break
+
+    def jacobi(self, zeros_first: bool) -> None:
+        """The three units step on what was exchanged at the end of the previous step: at t_k
+        the plant holds the T_delta and T_drive read right after the previous step, computed
+        from x(t_{k-1}) and v(t_{k-1}); the controller and the speed loop get x(t_k), v(t_k)."""
+        n = self.scenario.steps + 1
+        x_now = self.plant.get_real(self.state_refs)
+        v_now = self.plant.get_real(self.plant_v)[0]
+        if zeros_first:
+            x_seen, v_seen, T_delta_seen, T_drive_seen = [0.0] * 4, 0.0, 0.0, 0.0
+        else:
+            x_seen, v_seen = x_now, v_now
+            T_delta_seen = self.controller.get_real(self.controller_outputs[:1])[0]
+            T_drive_seen = self.speed.get_real(self.speed_output)[0]
+        for k in range(n):
+            t = k * self.scenario.h
+            _, gains = self._controller_sees(k, t, x_seen, v_seen)
+            v_ref, a_ref = self._reference(t)
+            self.speed.set_real(self.speed_inputs, [v_seen, v_ref, a_ref])
+            u = (T_delta_seen, self.scenario.T_phi(t), T_drive_seen)
+            self.plant.set_real(self.plant_inputs, list(u))
+            self._record(t, x_now, u, v_now, v_ref, gains)
+            if k == n - 1 or not self._step(t, u, gains):
+                break
+            x_now = x_seen = self.plant.get_real(self.state_refs)
+            v_now = v_seen = self.plant.get_real(self.plant_v)[0]
+            T_delta_seen = self.controller.get_real(self.controller_outputs[:1])[0]
+            T_drive_seen = self.speed.get_real(self.speed_output)[0]
+
+    def result(self, master: str, log: list) -> NonlinearResult:
+        rows = self.rows
+        u = np.array(rows["u"])
+        return NonlinearResult(
+            scenario=self.scenario,
+            time=np.array(rows["time"]),
+            x=np.array(rows["x"]),
+            T_delta=u[:, 0],
+            T_phi=u[:, 1],
+            T_drive=u[:, 2],
+            v=np.array(rows["v"]),
+            v_ref=np.array(rows["v_ref"]),
+            gains=np.array(rows["gains"]),
+            in_schedule=np.array(rows["inside"], dtype=bool),
+            pose=np.array(rows["pose"]),
+            fell_at=self.fell_at,
+            log=log,
+            master=master,
+        )
