@@ -15,7 +15,10 @@ this master closes two loops, Gauss-Seidel at each communication point t_k = k*h
 The speed loop (SpeedLoop.fmu, fmu/speedloop: T_drive = r_R m (a_ref + 2 p e + p² ∫e),
 e = v_ref − v, the integral advanced by e*h in each step) stands for the human operator of
 the paper and for a drive motor; its double pole SPEED_LOOP_POLE (rad/s) is fast against
-the profiles' seconds, slow against the lateral dynamics. A fall ends the run:
+the profiles' seconds (it follows them within a few mm/s). It is not slow against every
+lateral mode (the LPV loop's slowest has real part -2.3 1/s): the two loops stay apart because
+T_drive reaches the lean only through the speed, which changes by millimetres per second. A
+fall ends the run:
 BicycleWhipple ends its step there (fmi2Discard with fmi2Terminated), and the result
 stops at the fall time.
 
