@@ -112,3 +112,17 @@ def test_fmpy_simulate_runs_the_controller_from_a_start_value(tmp_path):
     assert all(row["in_schedule"] == "True" for row in rows)
     assert all(abs(float(row["T_delta"]) - 0.01 * float(row["k_phi"])) <= 1e-12 for row in rows)
     assert abs(float(rows[0]["T_delta"])) > 1e-3, "a trivial command proves nothing"
+
+
+def test_the_command_lines_name_a_missing_build_without_a_traceback(tmp_path):
+    """A user who points a command at a folder without a build gets one line naming the file and
+    the command that makes it, and exit status 2; a traceback would bury that."""
+    missing = tmp_path / "no-build"
+    for script, args in (("master.py", ["B"]), ("figures.py", ["--out", str(tmp_path / "figures")]),
+                         ("analyze.py", ["margins"])):
+        run = subprocess.run([sys.executable, f"packaging/python/{script}", *args, "--dist", str(missing)],
+                             cwd=REPO_ROOT, capture_output=True, text=True, timeout=120)
+        assert run.returncode == 2, (script, run.returncode, run.stderr)
+        assert "Traceback" not in run.stderr, (script, run.stderr)
+        assert str(missing) in run.stderr and "packaging/build.sh" in run.stderr, (script, run.stderr)
+        assert not (tmp_path / "figures").exists(), "nothing is written for a missing build"

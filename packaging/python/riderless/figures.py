@@ -95,7 +95,12 @@ def main(argv=None) -> int:
     out = args.out or args.dist / "figures"
     schedule_json = args.dist / "schedule.json"
 
-    loop = ClosedLoop.from_dist(args.dist)
+    try:
+        loop = ClosedLoop.from_dist(args.dist)
+        scenarios.by_name("worst-rate", schedule_json)  # reads schedule.json: fail here, before any figure
+    except (FileNotFoundError, ValueError, KeyError) as problem:
+        print(f"figures: error: {problem}", file=sys.stderr)
+        return 2
     written = eigenvalue_figures(loop, schedule_json, out, packaged_bicycle(args.dist))
     if (args.dist / "bicycle.json").exists():
         analysis = json.loads((args.dist / "bicycle.json").read_text())

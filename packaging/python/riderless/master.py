@@ -373,13 +373,21 @@ def main(argv=None) -> int:
     parser.add_argument("--dist", type=Path, default=REPO_ROOT / "dist", help="folder with the FMUs and schedule.json")
     parser.add_argument("--csv", type=Path, help="write the run as CSV (SI units) to this file")
     parser.add_argument("--plots", type=Path, help="write PNG plots (roll, torque, speed, gains) into this folder")
-    parser.add_argument("--master", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    parser.add_argument("--master", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
+                        help="the co-simulation master's order (default %(default)s)")
     args = parser.parse_args(argv)
 
     from riderless import metrics  # noqa: PLC0415 (keeps `import riderless.master` light)
 
-    scenario = scenarios.by_name(args.scenario, args.dist / "schedule.json")
-    result = ClosedLoop.from_dist(args.dist).run(scenario, master=args.master)
+    try:
+        scenario = scenarios.by_name(args.scenario, args.dist / "schedule.json")
+        loop = ClosedLoop.from_dist(args.dist)
+    except (FileNotFoundError, ValueError, KeyError) as problem:
+        # What a user can mend (a dist that is not there, a schedule file of another kind):
+        # the message, not a traceback.
+        print(f"master: error: {problem}", file=sys.stderr)
+        return 2
+    result = loop.run(scenario, master=args.master)
     print(f"scenario {scenario.name}: {scenario.description}")
     print(metrics.summary(result))
     if args.csv:

@@ -167,14 +167,15 @@ def main(argv=None) -> int:
     parser.add_argument("--dist", type=Path, default=REPO_ROOT / "dist", help="the built FMUs and schedule.json")
     parser.add_argument("--out", type=Path, help="where analysis.json and the figures go (default DIST/analysis)")
     parser.add_argument("--bicycle", type=Path, help="a JSON bicycle ({name, first_order} or a schedule); default: the schedule's")
-    parser.add_argument("--workers", type=int, default=2, help="local Dask worker processes (default 2)")
+    parser.add_argument("--workers", type=int, default=2, help="local Dask worker processes (default %(default)s)")
     parser.add_argument("--scheduler", help="tcp://HOST:PORT of a running Dask scheduler instead of a local cluster")
-    parser.add_argument("--draws", type=int, default=1000, help="Monte-Carlo draws per bound (default 1000)")
-    parser.add_argument("--bounds", type=float, nargs="+", default=[0.2, 0.3], help="relative model-error bounds r (default 0.2 0.3)")
-    parser.add_argument("--seed", type=int, default=2026, help="root seed of every random draw")
-    parser.add_argument("--refine", type=int, default=20, help="fine grid: the schedule's grid refined this many times")
-    parser.add_argument("--mc-stride", type=int, default=4, help="Monte-Carlo speeds: every n-th speed of the fine grid")
-    parser.add_argument("--recovery-speeds", type=float, nargs="+", default=list(recovery.SPEEDS))
+    parser.add_argument("--draws", type=int, default=1000, help="Monte-Carlo draws per bound (default %(default)s)")
+    parser.add_argument("--bounds", type=float, nargs="+", default=[0.2, 0.3], help="relative model-error bounds r (default: %(default)s)")
+    parser.add_argument("--seed", type=int, default=2026, help="root seed of every random draw (default %(default)s)")
+    parser.add_argument("--refine", type=int, default=20, help="fine grid: the schedule's grid refined this many times (default %(default)s)")
+    parser.add_argument("--mc-stride", type=int, default=4, help="Monte-Carlo speeds: every n-th speed of the fine grid (default %(default)s)")
+    parser.add_argument("--recovery-speeds", type=float, nargs="+", default=list(recovery.SPEEDS),
+                        help="speeds of the recovery regions, m/s (default: %(default)s)")
     parser.add_argument("--plant", choices=("lpv", "whipple"), default="lpv",
                         help="recovery on BicycleLPV (the linear design model, the default) or BicycleWhipple "
                              "(the nonlinear bicycle: paper-whipple for the paper's bicycle, the benchmark for the benchmark)")
