@@ -60,19 +60,32 @@ impl Analysis {
 
 /// The PBH distance below which `synth bicycle` calls a mode uncontrollable.
 const DEFAULT_TOL: f64 = 1e-3;
+/// The highest speed `synth bicycle` analyses without `--v-max` (m/s).
+const DEFAULT_V_MAX: f64 = 10.0;
+/// The speed spacing of its table and JSON without `--step` (m/s).
+const DEFAULT_STEP: f64 = 0.1;
+/// The bicycle it analyses without a name or file.
+const DEFAULT_BICYCLE: &str = "paper";
 
-/// The usage text of `synth bicycle`.
+/// The usage text of `synth bicycle`; its defaults are the constants `parse` uses.
 pub fn usage() -> String {
-    "synth bicycle: eigenvalues against speed, weave and capsize speeds, and the speeds\n\
-     where a mode loses steer-torque controllability\n\n\
-     usage: synth bicycle [NAME|FILE] [options]\n\
-     \x20 NAME|FILE          a shipped bicycle (paper, the default; benchmark; paper-whipple) or a bicycle file (TOML)\n\
-     \x20 --v-max X          highest speed, m/s (default 10)\n\
-     \x20 --step X           spacing of the eigenvalue table and JSON, m/s (default 0.1)\n\
-     \x20 --tol X            PBH distance below which a mode counts as uncontrollable (default 1e-3)\n\
-     \x20 --json FILE        also write the analysis as JSON (for the eigenvalue figure)\n\
-     \x20 --help             this text\n"
-        .to_owned()
+    let others: Vec<&str> = lpv::bicycle::SHIPPED
+        .iter()
+        .map(|(name, _)| *name)
+        .filter(|name| *name != DEFAULT_BICYCLE)
+        .collect();
+    format!(
+        "synth bicycle: eigenvalues against speed, weave and capsize speeds, and the speeds\n\
+         where a mode loses steer-torque controllability\n\n\
+         usage: synth bicycle [NAME|FILE] [options]\n\
+         \x20 NAME|FILE          a shipped bicycle ({DEFAULT_BICYCLE}, the default; {}) or a bicycle file (TOML)\n\
+         \x20 --v-max X          highest speed, m/s (default {DEFAULT_V_MAX})\n\
+         \x20 --step X           spacing of the eigenvalue table and JSON, m/s (default {DEFAULT_STEP})\n\
+         \x20 --tol X            PBH distance below which a mode counts as uncontrollable (default {DEFAULT_TOL:e})\n\
+         \x20 --json FILE        also write the analysis as JSON (for the eigenvalue figure)\n\
+         \x20 --help             this text\n",
+        others.join("; ")
+    )
 }
 
 fn number(flag: &str, value: Option<&String>) -> Result<f64, SynthError> {
@@ -92,7 +105,7 @@ fn number(flag: &str, value: Option<&String>) -> Result<f64, SynthError> {
 /// Reads the arguments after `bicycle`.
 pub fn parse(args: &[String]) -> Result<Analysis, SynthError> {
     let mut spec = None;
-    let (mut v_max, mut step, mut tol) = (10.0, 0.1, DEFAULT_TOL);
+    let (mut v_max, mut step, mut tol) = (DEFAULT_V_MAX, DEFAULT_STEP, DEFAULT_TOL);
     let (mut json, mut help) = (None, false);
     let mut it = args.iter();
     while let Some(arg) = it.next() {
@@ -120,7 +133,7 @@ pub fn parse(args: &[String]) -> Result<Analysis, SynthError> {
         }
     }
     Ok(Analysis {
-        bicycle: load(spec.as_deref().unwrap_or("paper"))?,
+        bicycle: load(spec.as_deref().unwrap_or(DEFAULT_BICYCLE))?,
         v_max,
         step,
         json,

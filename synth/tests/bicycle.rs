@@ -94,3 +94,43 @@ fn a_schedule_for_the_benchmark_bicycle_verifies_and_records_its_bicycle() {
         "{ver:?}"
     );
 }
+
+#[test]
+fn help_states_the_defaults_a_run_without_flags_records() {
+    let help = text(&synth(&["bicycle", "--help"]).stdout);
+    let default_of = |flag: &str| -> f64 {
+        let line = help
+            .lines()
+            .find(|l| l.trim_start().starts_with(flag))
+            .unwrap_or_else(|| panic!("{flag} is not in the help:\n{help}"));
+        let at = line.rfind("(default ").map(|i| i + "(default ".len());
+        let value = at.and_then(|i| line[i..].split(')').next());
+        match value.and_then(|v| v.parse::<f64>().ok()) {
+            Some(x) => x,
+            None => panic!("{flag} states no numeric default: {line}"),
+        }
+    };
+    let dir = std::env::temp_dir().join(format!("synth-bicycle-defaults-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("default.json");
+    let out = synth(&["bicycle", "--json", json.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let analysis: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let speeds: Vec<f64> = analysis["speeds"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+        .unwrap_or_default();
+    assert!(speeds.len() > 2, "{analysis}");
+    // The speeds are j * step: their last is --v-max, their spacing --step (to rounding).
+    assert_eq!(speeds[speeds.len() - 1], default_of("--v-max"));
+    assert!((speeds[1] - speeds[0] - default_of("--step")).abs() < 1e-12);
+    assert!(
+        help.contains(&format!(
+            "({}, the default;",
+            analysis["bicycle"].as_str().unwrap_or("?")
+        )),
+        "the help's default bicycle is not the one a run analyses:\n{help}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
