@@ -570,16 +570,8 @@ mod tests {
         // A co-simulation instance refuses a state from continuous-time mode.
         let mut cs = initialized();
         let mut bytes_slot = None;
-        let mut size = 0;
-        assert_eq!(
-            i.serialized_fmu_state_size(slot, Some(&mut size)),
-            Fmi2Status::Ok
-        );
-        let mut bytes = vec![0; size];
-        assert_eq!(
-            i.serialize_fmu_state(slot, Some(&mut bytes), size),
-            Fmi2Status::Ok
-        );
+        let bytes = i.serialized_bytes(slot).unwrap();
+        let size = bytes.len();
         assert_eq!(
             cs.deserialize_fmu_state(Some(&bytes), size, Some(&mut bytes_slot)),
             Fmi2Status::Ok

@@ -485,17 +485,10 @@ mod tests {
     fn fmu_state_round_trips_the_sampling_clock() {
         let mut c = initialized(0.004);
         set_state(&mut c, X, 1.7);
-        let (mut saved, mut size) = (None, 0);
+        let mut saved = None;
         assert_eq!(c.get_fmu_state(Some(&mut saved)), Fmi2Status::Ok);
-        assert_eq!(
-            c.serialized_fmu_state_size(saved, Some(&mut size)),
-            Fmi2Status::Ok
-        );
-        let mut bytes = vec![0; size];
-        assert_eq!(
-            c.serialize_fmu_state(saved, Some(&mut bytes), size),
-            Fmi2Status::Ok
-        );
+        let bytes = c.serialized_bytes(saved).unwrap();
+        let size = bytes.len();
         let mut other = instance::<Controller>(0.0);
         let mut restored = None;
         let status = other.deserialize_fmu_state(Some(&bytes), size, Some(&mut restored));

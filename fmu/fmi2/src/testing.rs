@@ -302,15 +302,8 @@ pub(crate) fn serialized<M: Model>(
     inst: &Instance<M>,
     handle: Option<crate::FmuStateHandle>,
 ) -> Vec<u8> {
-    let mut size = 0;
-    assert_eq!(
-        inst.serialized_fmu_state_size(handle, Some(&mut size)),
-        crate::Fmi2Status::Ok
-    );
-    let mut bytes = vec![0; size];
-    assert_eq!(
-        inst.serialize_fmu_state(handle, Some(&mut bytes), size),
-        crate::Fmi2Status::Ok
-    );
-    bytes
+    match inst.serialized_bytes(handle) {
+        Ok(bytes) => bytes,
+        Err(status) => panic!("serializing the state was refused: {status:?}"),
+    }
 }

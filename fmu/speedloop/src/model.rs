@@ -493,17 +493,10 @@ mod tests {
         let mut a = initialized(&[]);
         assert_eq!(set(&mut a, 1.2, 1.7, 0.0), Fmi2Status::Ok);
         assert_eq!(a.do_step(0.0, 0.01), Fmi2Status::Ok);
-        let (mut saved, mut size) = (None, 0);
+        let mut saved = None;
         assert_eq!(a.get_fmu_state(Some(&mut saved)), Fmi2Status::Ok);
-        assert_eq!(
-            a.serialized_fmu_state_size(saved, Some(&mut size)),
-            Fmi2Status::Ok
-        );
-        let mut bytes = vec![0; size];
-        assert_eq!(
-            a.serialize_fmu_state(saved, Some(&mut bytes), size),
-            Fmi2Status::Ok
-        );
+        let bytes = a.serialized_bytes(saved).unwrap();
+        let size = bytes.len();
         let mut b = initialized(&[]);
         let mut restored = None;
         let status = b.deserialize_fmu_state(Some(&bytes), size, Some(&mut restored));

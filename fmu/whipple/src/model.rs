@@ -877,16 +877,8 @@ mod tests {
         assert_eq!(i.set_fmu_state(slot), Fmi2Status::Ok);
         assert_eq!(run(&mut i), first);
         // Serialized into a fresh instance, the same state continues identically.
-        let mut size = 0;
-        assert_eq!(
-            i.serialized_fmu_state_size(slot, Some(&mut size)),
-            Fmi2Status::Ok
-        );
-        let mut bytes = vec![0; size];
-        assert_eq!(
-            i.serialize_fmu_state(slot, Some(&mut bytes), size),
-            Fmi2Status::Ok
-        );
+        let bytes = i.serialized_bytes(slot).unwrap();
+        let size = bytes.len();
         let mut other = at(0.0, 1.0);
         let mut copy = None;
         assert_eq!(

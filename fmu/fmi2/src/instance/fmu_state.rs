@@ -121,6 +121,22 @@ impl<M: Model> Instance<M> {
         Fmi2Status::Ok
     }
 
+    /// The serialized bytes of the saved state `handle`, through the two calls an
+    /// importer makes (`fmi2SerializedFMUstateSize`, then `fmi2SerializeFMUstate`):
+    /// for a model's own tests and tools. The status of the call that refused, if one did.
+    pub fn serialized_bytes(&self, handle: Option<FmuStateHandle>) -> Result<Vec<u8>, Fmi2Status> {
+        let mut size = 0;
+        match self.serialized_fmu_state_size(handle, Some(&mut size)) {
+            Fmi2Status::Ok => {}
+            refused => return Err(refused),
+        }
+        let mut bytes = vec![0; size];
+        match self.serialize_fmu_state(handle, Some(&mut bytes), size) {
+            Fmi2Status::Ok => Ok(bytes),
+            refused => Err(refused),
+        }
+    }
+
     /// `fmi2SerializeFMUstate` into `buffer`, of the importer's `size` bytes
     /// (`None`: NULL), which must hold what `fmi2SerializedFMUstateSize` reported.
     pub fn serialize_fmu_state(
