@@ -17,52 +17,9 @@
  * VR=VALUE pairs before initialization set start values; "input VR", "output VR", "all N" and
  * "step H" (default 0.01 s), "span S" configure the scenario. Prints one line: "NS_PER_CALL CHECKSUM", thread CPU time.
  */
-#define _POSIX_C_SOURCE 199309L
-#include <dlfcn.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
+#include "fmi2_bench.h"
+
 #include <string.h>
-#include <time.h>
-
-typedef void *Component;
-typedef int Status;
-typedef struct {
-    void (*logger)(void *, const char *, Status, const char *, const char *, ...);
-    void *(*allocate_memory)(size_t, size_t);
-    void (*free_memory)(void *);
-    void (*step_finished)(void *, Status);
-    void *environment;
-} Callbacks;
-
-static void logger(void *env, const char *name, Status s, const char *category, const char *message,
-                   ...) {
-    (void)env;
-    (void)category;
-    if (s > 1) { /* warnings are expected of no unit here; errors are reported */
-        va_list args;
-        va_start(args, message);
-        fprintf(stderr, "[%s] status %d: ", name, s);
-        vfprintf(stderr, message, args);
-        fputc('\n', stderr);
-        va_end(args);
-    }
-}
-
-static void *need(void *lib, const char *name) {
-    void *f = dlsym(lib, name);
-    if (!f) {
-        fprintf(stderr, "missing export %s\n", name);
-        exit(3);
-    }
-    return f;
-}
-
-static double thread_seconds(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static void check(Status s, const char *what) {
     if (s > 1) {
@@ -85,20 +42,20 @@ int main(int argc, char **argv) {
         return 2;
     }
     Component (*instantiate)(const char *, int, const char *, const char *, const Callbacks *, int, int) =
-        (Component(*)(const char *, int, const char *, const char *, const Callbacks *, int, int))need(
+        (Component(*)(const char *, int, const char *, const char *, const Callbacks *, int, int))symbol(
             lib, "fmi2Instantiate");
     Status (*setup)(Component, int, double, double, int, double) =
-        (Status(*)(Component, int, double, double, int, double))need(lib, "fmi2SetupExperiment");
-    Status (*enter_init)(Component) = (Status(*)(Component))need(lib, "fmi2EnterInitializationMode");
-    Status (*exit_init)(Component) = (Status(*)(Component))need(lib, "fmi2ExitInitializationMode");
+        (Status(*)(Component, int, double, double, int, double))symbol(lib, "fmi2SetupExperiment");
+    Status (*enter_init)(Component) = (Status(*)(Component))symbol(lib, "fmi2EnterInitializationMode");
+    Status (*exit_init)(Component) = (Status(*)(Component))symbol(lib, "fmi2ExitInitializationMode");
     Status (*set_real)(Component, const unsigned *, size_t, const double *) =
-        (Status(*)(Component, const unsigned *, size_t, const double *))need(lib, "fmi2SetReal");
+        (Status(*)(Component, const unsigned *, size_t, const double *))symbol(lib, "fmi2SetReal");
     Status (*get_real)(Component, const unsigned *, size_t, double *) =
-        (Status(*)(Component, const unsigned *, size_t, double *))need(lib, "fmi2GetReal");
+        (Status(*)(Component, const unsigned *, size_t, double *))symbol(lib, "fmi2GetReal");
     Status (*do_step)(Component, double, double, int) =
-        (Status(*)(Component, double, double, int))need(lib, "fmi2DoStep");
-    Status (*terminate)(Component) = (Status(*)(Component))need(lib, "fmi2Terminate");
-    void (*free_instance)(Component) = (void (*)(Component))need(lib, "fmi2FreeInstance");
+        (Status(*)(Component, double, double, int))symbol(lib, "fmi2DoStep");
+    Status (*terminate)(Component) = (Status(*)(Component))symbol(lib, "fmi2Terminate");
+    void (*free_instance)(Component) = (void (*)(Component))symbol(lib, "fmi2FreeInstance");
 
     static const Callbacks callbacks = {logger, calloc, free, NULL, NULL};
     Component c = instantiate("bench", 1 /* fmi2CoSimulation */, argv[2], "file:///", &callbacks, 0, 0);

@@ -13,55 +13,13 @@
  * layer evaluates the derivatives after each set); at one state set again and again; and a
  * bare fmi2GetContinuousStates for scale.
  */
-#define _POSIX_C_SOURCE 199309L
-#include <dlfcn.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
+#include "fmi2_bench.h"
 
-typedef void *Component;
-typedef int Status;
-typedef struct {
-    void (*logger)(void *, const char *, Status, const char *, const char *, ...);
-    void *(*allocate_memory)(size_t, size_t);
-    void (*free_memory)(void *);
-    void (*step_finished)(void *, Status);
-    void *environment;
-} Callbacks;
 typedef struct {
     int new_discrete_states_needed, terminate_simulation, nominals_changed, values_changed,
         next_event_time_defined;
     double next_event_time;
 } EventInfo;
-
-static void logger(void *env, const char *name, Status s, const char *category, const char *message,
-                   ...) {
-    (void)env;
-    va_list args;
-    va_start(args, message);
-    fprintf(stderr, "[%s %d %s] ", name, s, category);
-    vfprintf(stderr, message, args);
-    fputc('\n', stderr);
-    va_end(args);
-}
-
-static void *symbol(void *library, const char *name) {
-    void *f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "%s not found: %s\n", name, dlerror());
-        exit(2);
-    }
-    return f;
-}
-
-/* Thread CPU time: on a shared machine the time the thread waited for a core is not the
- * FMU's (wall-clock time would count it). */
-static double now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 static int by_value(const void *a, const void *b) {
     double x = *(const double *)a, y = *(const double *)b;
@@ -116,32 +74,32 @@ int main(int argc, char **argv) {
     double x[10], dx[10], sink = 0.0;
     double moving[REPS], timed[REPS], fixed[REPS], bare[REPS];
     for (int r = 0; r < REPS; r++) {
-        double start = now();
+        double start = thread_seconds();
         for (int i = 0; i < N; i++) {
             moved(x0, i, x);
             if (set_x(c, x, 10) || get_dx(c, dx, 10)) return 1;
             sink += dx[7];
         }
-        moving[r] = (now() - start) / N;
-        start = now();
+        moving[r] = (thread_seconds() - start) / N;
+        start = thread_seconds();
         for (int i = 0; i < N; i++) {
             moved(x0, i, x);
             if (set_time(c, 1e-6 * i) || set_x(c, x, 10) || get_dx(c, dx, 10)) return 1;
             sink += dx[7];
         }
-        timed[r] = (now() - start) / N;
-        start = now();
+        timed[r] = (thread_seconds() - start) / N;
+        start = thread_seconds();
         for (int i = 0; i < N; i++) {
             if (set_x(c, x0, 10) || get_dx(c, dx, 10)) return 1;
             sink += dx[7];
         }
-        fixed[r] = (now() - start) / N;
-        start = now();
+        fixed[r] = (thread_seconds() - start) / N;
+        start = thread_seconds();
         for (int i = 0; i < N; i++) {
             if (get_x(c, x, 10)) return 1;
             sink += x[3];
         }
-        bare[r] = (now() - start) / N;
+        bare[r] = (thread_seconds() - start) / N;
     }
     free_instance(c);
     qsort(moving, REPS, sizeof(double), by_value);
